@@ -1,0 +1,1 @@
+"""Recording: rosbag2 run directories (metadata.yaml + MCAP) written through rosbags."""

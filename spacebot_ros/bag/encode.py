@@ -1,0 +1,176 @@
+"""Build the bench's standard messages from numpy arrays and serialize them to CDR (rosbags).
+
+Used wherever no rclpy is wanted (the in-process simulator, tests); the nodes publish the same
+fields with rclpy messages, so both kinds of bag decode to the same values.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+TYPESTORE: Typestore = get_typestore(Stores.ROS2_JAZZY)
+_T = TYPESTORE.types
+
+
+def stamp(t_ns: int):
+    """builtin_interfaces/Time from integer nanoseconds."""
+    return _T["builtin_interfaces/msg/Time"](sec=t_ns // 1_000_000_000,
+                                             nanosec=t_ns % 1_000_000_000)
+
+
+def header(t_ns: int, frame_id: str = ""):
+    return _T["std_msgs/msg/Header"](stamp=stamp(t_ns), frame_id=frame_id)
+
+
+def joint_state(t_ns: int, names: Sequence[str], position: np.ndarray, velocity: np.ndarray,
+                effort: np.ndarray) -> bytes:
+    msg = _T["sensor_msgs/msg/JointState"](
+        header=header(t_ns), name=list(names), position=np.asarray(position, float),
+        velocity=np.asarray(velocity, float), effort=np.asarray(effort, float))
+    return TYPESTORE.serialize_cdr(msg, "sensor_msgs/msg/JointState")
+
+
+def base_twist(t_ns: int, twist: np.ndarray, frame_id: str = "world") -> bytes:
+    vec = _T["geometry_msgs/msg/Vector3"]
+    msg = _T["geometry_msgs/msg/TwistStamped"](
+        header=header(t_ns, frame_id),
+        twist=_T["geometry_msgs/msg/Twist"](linear=vec(x=float(twist[0]), y=float(twist[1]), z=0.0),
+                                            angular=vec(x=0.0, y=0.0, z=float(twist[2]))))
+    return TYPESTORE.serialize_cdr(msg, "geometry_msgs/msg/TwistStamped")
+
+
+def base_pose(t_ns: int, pose: np.ndarray, frame_id: str = "world") -> bytes:
+    half = 0.5 * float(pose[2])
+    msg = _T["geometry_msgs/msg/PoseStamped"](
+        header=header(t_ns, frame_id),
+        pose=_T["geometry_msgs/msg/Pose"](
+            position=_T["geometry_msgs/msg/Point"](x=float(pose[0]), y=float(pose[1]), z=0.0),
+            orientation=_T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(half),
+                                                           w=math.cos(half))))
+    return TYPESTORE.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped")
+
+
+def reference(t_ns: int, names: Sequence[str], q_d: np.ndarray, qd_d: np.ndarray,
+              qdd_d: np.ndarray) -> bytes:
+    point = _T["trajectory_msgs/msg/JointTrajectoryPoint"](
+        positions=np.asarray(q_d, float), velocities=np.asarray(qd_d, float),
+        accelerations=np.asarray(qdd_d, float), effort=np.zeros(0),
+        time_from_start=_T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
+    msg = _T["trajectory_msgs/msg/JointTrajectory"](header=header(t_ns), joint_names=list(names),
+                                                    points=[point])
+    return TYPESTORE.serialize_cdr(msg, "trajectory_msgs/msg/JointTrajectory")
+
+
+def float64_array(values: np.ndarray, label: str = "") -> bytes:
+    """std_msgs/Float64MultiArray, one dimension (the ros2_control forward-command layout)."""
+    values = np.asarray(values, float)
+    dim = _T["std_msgs/msg/MultiArrayDimension"](label=label, size=len(values), stride=len(values))
+    msg = _T["std_msgs/msg/Float64MultiArray"](
+        layout=_T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0), data=values)
+    return TYPESTORE.serialize_cdr(msg, "std_msgs/msg/Float64MultiArray")
+
+
+def string(text: str) -> bytes:
+    return TYPESTORE.serialize_cdr(_T["std_msgs/msg/String"](data=text), "std_msgs/msg/String")
+
+
+class TemplateEncoder:
+    """Fast CDR for a message whose layout never changes (fixed names, frame ids, lengths).
+
+    The bytes of such a message differ only in the stamp and the float64 fields, at fixed
+    offsets. We serialize once with distinct sentinel values (rosbags does the real work), find
+    where each sentinel landed, and thereafter patch those offsets in a copy of the template:
+    ~1 us instead of ~9 us per message, which is what keeps the simulator far above real time.
+    ``test_encode`` checks it against rosbags byte for byte.
+    """
+
+    _SEC = 0x5E6F7081
+    _NSEC = 0x1A2B3C4D
+
+    def __init__(self, build: Callable[[int, int, np.ndarray], bytes], n_values: int,
+                 stamped: bool = True) -> None:
+        """``build(sec, nanosec, values)`` returns rosbags-serialized CDR of the message."""
+        rng = np.random.default_rng(12345)
+        sentinels = rng.uniform(1.0, 2.0, n_values) * 10.0 ** rng.integers(-200, 200, n_values)
+        template = build(self._SEC, self._NSEC, sentinels)
+        self.template = bytes(template)
+        self.offsets = [self._find(struct.pack("<d", s)) for s in sentinels]
+        self.stamped = stamped
+        if stamped:
+            self.sec_at = self._find(struct.pack("<I", self._SEC))
+            self.nsec_at = self._find(struct.pack("<I", self._NSEC))
+        self.fmt = "<" + "d" * n_values
+        self.n = n_values
+        contiguous = all(b - a == 8 for a, b in zip(self.offsets, self.offsets[1:], strict=False))
+        self.contiguous_at = self.offsets[0] if contiguous and self.offsets else None
+
+    def _find(self, needle: bytes) -> int:
+        at = self.template.find(needle)
+        if at < 0 or self.template.find(needle, at + 1) >= 0:
+            raise ValueError("sentinel not unique in template; cannot build a fast encoder")
+        return at
+
+    def __call__(self, t_ns: int, values: np.ndarray) -> bytes:
+        buf = bytearray(self.template)
+        if self.stamped:
+            struct.pack_into("<I", buf, self.sec_at, t_ns // 1_000_000_000)
+            struct.pack_into("<I", buf, self.nsec_at, t_ns % 1_000_000_000)
+        if self.contiguous_at is not None:
+            at = self.contiguous_at
+            buf[at:at + 8 * self.n] = np.asarray(values, "<f8").tobytes()
+        else:
+            for at, value in zip(self.offsets, values, strict=True):
+                struct.pack_into("<d", buf, at, value)
+        return bytes(buf)
+
+
+def _at(sec: int, nsec: int) -> int:
+    return sec * 1_000_000_000 + nsec
+
+
+class StepEncoders:
+    """Fast encoders for the per-step topics of one run (joint names fixed)."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        n = len(names)
+        self.n = n
+        self._js = TemplateEncoder(
+            lambda s, ns, v: joint_state(_at(s, ns), names, v[:n], v[n:2 * n], v[2 * n:]), 3 * n)
+        self._ref = TemplateEncoder(
+            lambda s, ns, v: reference(_at(s, ns), names, v[:n], v[n:2 * n], v[2 * n:]), 3 * n)
+        self._twist = TemplateEncoder(lambda s, ns, v: base_twist(_at(s, ns), v), 3)
+        self._pose = TemplateEncoder(lambda s, ns, v: _pose_from_quat(_at(s, ns), v), 4)
+        self._torque = TemplateEncoder(lambda s, ns, v: float64_array(v), n, stamped=False)
+
+    def torque(self, tau: np.ndarray) -> bytes:
+        return self._torque(0, tau)
+
+    def joint_state(self, t_ns: int, pos: np.ndarray, vel: np.ndarray, eff: np.ndarray) -> bytes:
+        return self._js(t_ns, np.concatenate((pos, vel, eff)))
+
+    def reference(self, t_ns: int, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> bytes:
+        return self._ref(t_ns, np.concatenate((q_d, qd_d, qdd_d)))
+
+    def base_twist(self, t_ns: int, twist: np.ndarray) -> bytes:
+        return self._twist(t_ns, twist)
+
+    def base_pose(self, t_ns: int, pose: np.ndarray) -> bytes:
+        half = 0.5 * float(pose[2])
+        return self._pose(t_ns, (pose[0], pose[1], math.sin(half), math.cos(half)))
+
+
+def _pose_from_quat(t_ns: int, v: np.ndarray) -> bytes:
+    """PoseStamped with position (v0, v1) and quaternion (0, 0, v2, v3): the template's layout."""
+    msg = _T["geometry_msgs/msg/PoseStamped"](
+        header=header(t_ns, "world"),
+        pose=_T["geometry_msgs/msg/Pose"](
+            position=_T["geometry_msgs/msg/Point"](x=float(v[0]), y=float(v[1]), z=0.0),
+            orientation=_T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=float(v[2]),
+                                                           w=float(v[3]))))
+    return TYPESTORE.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped")

@@ -1,0 +1,70 @@
+"""A run directory ``<root>/<run-id>/`` in rosbag2 layout (metadata.yaml + MCAP), via rosbags.
+
+Messages arrive already serialized (CDR bytes): the simulator encodes them with
+``spacebot_ros.bag.encode``, the recorder node passes on what DDS delivered, unchanged.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import re
+from pathlib import Path
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys.store import Typestore
+
+from spacebot_ros.bag.topics import RUN_INFO_KEY, TopicSpec, bag_qos
+
+
+def new_run_dir(root: str | Path, name: str, kind: str) -> Path:
+    """A fresh, not yet existing ``root/<UTC time>-<name>-<kind>[-N]``: never an old run's."""
+    root = Path(root)
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%d-%H%M%S")
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{name}-{kind}")
+    base = root / f"{stamp}-{safe}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = Path(f"{base}-{n}")
+    return path
+
+
+class RunBag:
+    """Open a new bag at ``path`` (which must not exist) and add CDR messages to it."""
+
+    def __init__(self, path: str | Path, typestore: Typestore) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.typestore = typestore
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.connections: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+
+    def add_topic(self, spec: TopicSpec, msgdef: str | None = None,
+                  rihs01: str | None = None) -> None:
+        """Register a topic; its schema comes from the typestore (or an explicit .msg text)."""
+        self.connections[spec.name] = self.writer.add_connection(
+            spec.name, spec.msgtype, typestore=self.typestore, msgdef=msgdef, rihs01=rihs01,
+            offered_qos_profiles=[bag_qos(spec)])
+        self.counts[spec.name] = 0
+
+    def write(self, topic: str, t_ns: int, data: bytes) -> None:
+        self.writer.write(self.connections[topic], t_ns, data)
+        self.counts[topic] += 1
+
+    def set_run_info(self, json_text: str) -> None:
+        """Run metadata (configuration, revision, seed, mode) for metadata.yaml's custom_data."""
+        self.writer.set_custom_data(RUN_INFO_KEY, json_text)
+
+    def close(self) -> None:
+        """Finish the MCAP summary and write metadata.yaml; safe to call twice."""
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+
+    def __enter__(self) -> RunBag:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

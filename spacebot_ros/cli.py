@@ -1,0 +1,150 @@
+"""Command-line entry points for pip users (``spacebot ...``, ``spacebot-sim``).
+
+On a full ROS 2 install the same commands are ``ros2 run spacebot_ros <exe>`` (launchers in
+``lib/spacebot_ros/``). Every command validates its parameter files before doing anything else
+and exits 2, naming file and key, when they are bad.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from spacebot_ros.params import ConfigError, Params, load_params
+from spacebot_ros.params.schema import SCHEMA, SHARED
+from spacebot_ros.paths import default_params_file
+
+EXIT_BAD_INPUT = 2
+
+
+def add_params_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options every command that runs a scenario shares."""
+    parser.add_argument("--params", "-p", action="append", metavar="FILE", default=None,
+                        help="ROS 2 parameter YAML file; repeat to layer files (later wins). "
+                             f"Default: {default_params_file()}")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION:KEY=VALUE",
+                        help="override one parameter, e.g. plant:disturbance.enabled=false or "
+                             "run.duration=2.0 (shared keys need no section)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (run.duration)")
+
+
+def _parse_override(text: str) -> tuple[str, str, Any]:
+    if "=" not in text:
+        raise ConfigError([f"--set {text!r}: expected SECTION:KEY=VALUE"])
+    left, raw = text.split("=", 1)
+    section, key = left.split(":", 1) if ":" in left else (SHARED, left)
+    if section not in SCHEMA:
+        raise ConfigError([f"--set {text!r}: section {section!r} is not one of "
+                           + ", ".join(SCHEMA)])
+    return section, key, yaml.safe_load(raw)
+
+
+def params_from_args(args: argparse.Namespace) -> Params:
+    """Load and validate the files and overrides named on the command line."""
+    files = args.params or [str(default_params_file())]
+    overrides: dict[str, dict[str, Any]] = {}
+    for text in args.set:
+        section, key, value = _parse_override(text)
+        overrides.setdefault(section, {})[key] = value
+    if args.duration is not None:
+        overrides.setdefault(SHARED, {})["run.duration"] = float(args.duration)
+    return load_params(files, overrides)
+
+
+def _print_progress(t: float, duration: float, rtf: float, omega: float) -> None:
+    print(f"  t = {t:7.2f} / {duration:.2f} s   {rtf:6.1f}x real time   "
+          f"|omega0| = {omega * 57.29577951308232:8.4f} deg/s", file=sys.stderr, flush=True)
+
+
+def format_summary(result: Any) -> str:
+    """A short, readable table of what the run gave."""
+    m = result.metrics
+    lo, hi = m["window_s"]
+    err = m["tracking_error_deg"]
+    om = m["omega0_deg_s"]
+    lines = [
+        f"run        : {result.bag or '(no bag written)'}",
+        f"simulated  : {result.sim_time:.3f} s in {result.steps} steps, wall {result.wall_time:.2f}"
+        f" s ({result.real_time_factor:.1f}x real time)",
+        f"metrics over {lo:g}-{hi:g} s (paper Tables 3-6):",
+        "  joint            " + "".join(f"{f'j{i + 1}':>10}" for i in range(len(err["mean"]))),
+        "  mean error (deg) " + "".join(f"{x:10.4f}" for x in err["mean"]),
+        "  rms error (deg)  " + "".join(f"{x:10.4f}" for x in err["rms"]),
+        f"  spacecraft omega0: mean {om['mean'][0]:.4f}  mean|.| {om['mean_abs'][0]:.4f}  "
+        f"rms {om['rms'][0]:.4f} deg/s",
+        f"  base attitude drift: {m['alpha_drift_deg']:.3f} deg   saturated joint-steps: "
+        f"{m['saturated_joint_steps']}",
+        "momentum drift (relative): " + ", ".join(f"{k} {v:.1e}" for k, v in
+                                                  result.momentum_drift.items()),
+    ]
+    return "\n".join(lines)
+
+
+def sim_main(argv: Sequence[str] | None = None) -> int:
+    """Run the default (or given) scenario in the in-process simulator and write a bag."""
+    parser = argparse.ArgumentParser(
+        prog="spacebot-sim",
+        description="In-process simulator: plant, planner and controller in one process, "
+                    "no DDS; writes bags/<run-id>/ (rosbag2, MCAP) and prints the paper's metrics.")
+    add_params_arguments(parser)
+    parser.add_argument("--bag-root", default="bags", help="where run directories are created")
+    parser.add_argument("--no-bag", action="store_true", help="do not record")
+    parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
+    parser.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+    args = parser.parse_args(argv)
+    try:
+        params = params_from_args(args)
+    except ConfigError as exc:
+        print(f"spacebot-sim: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from spacebot_ros.sim.simulator import Simulator  # heavy imports only once input is good
+
+    sim = Simulator(params)
+    print(f"spacebot-sim: scenario {params.shared['run.name']!r}, "
+          f"{params.shared['run.duration']:g} s at dt = {params.shared['run.dt']:g} s",
+          file=sys.stderr)
+    result = sim.run(None if args.no_bag else args.bag_root,
+                     progress=None if args.quiet else _print_progress)
+    print(format_summary(result))
+    if args.json:
+        Path(args.json).write_text(json.dumps({
+            "bag": str(result.bag) if result.bag else None, "metrics": result.metrics,
+            "momentum_drift": result.momentum_drift, "wall_time_s": result.wall_time,
+            "real_time_factor": result.real_time_factor}, indent=2))
+    return 0
+
+
+COMMANDS = {"sim": sim_main}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot <command> ...``: one front door for every command."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
+              "  sim   run a scenario in the in-process simulator (spacebot sim --help)",
+              file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
+        return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
+    return COMMANDS[argv[0]](argv[1:])
+
+
+def _entry(func) -> None:
+    sys.exit(func())
+
+
+def sim_entry() -> None:
+    _entry(sim_main)
+
+
+def spacebot_entry() -> None:
+    _entry(main)
+
+
+if __name__ == "__main__":
+    spacebot_entry()

@@ -1,0 +1,23 @@
+"""Planner and controller by name, from the validated parameters (one registry for the
+simulator and the nodes). A user-defined class can be registered here or passed directly."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from spacebot_ros.core.baseline import HoldPlanner, PdController
+from spacebot_ros.core.interfaces import Controller, Planner
+
+PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {"hold": HoldPlanner}
+CONTROLLERS: dict[str, Callable[[Mapping[str, Any]], Controller]] = {"pd": PdController}
+
+
+def make_planner(params: Mapping[str, Any]) -> Planner:
+    """``params``: the planner node's view (shared keys plus the planner section)."""
+    return PLANNERS[params["kind"]](params)
+
+
+def make_controller(params: Mapping[str, Any]) -> Controller:
+    """``params``: the controller node's view (shared keys plus the controller section)."""
+    return CONTROLLERS[params["scheme"]](params)

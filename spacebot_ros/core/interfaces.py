@@ -1,0 +1,52 @@
+"""The two seams of the loop: a planner turns a measurement into a joint reference, a controller
+turns a measurement and a reference into joint torques.
+
+The in-process simulator and the ROS nodes call exactly these methods, once per control step, so
+a user-defined planner or controller plugs into both by implementing them (README shows how).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from spacebot_ros.core.plant import Measurement
+
+
+@dataclass
+class Reference:
+    """Desired joint motion for one step: q_d, qdot_d, qddot_d (rad, rad/s, rad/s^2)."""
+
+    t: float
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+
+
+@dataclass
+class ControlOutput:
+    """Joint torques to apply, and what the controller wants recorded about them."""
+
+    tau: np.ndarray
+    saturated: np.ndarray  # bool per joint
+    terms: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. tau_pd, tau_a, tau_r
+
+
+class Planner(Protocol):
+    def step(self, meas: Measurement) -> Reference:
+        """Reference for the step starting at ``meas.t``."""
+        ...
+
+
+class Controller(Protocol):
+    def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
+        """Torques to hold over the step starting at ``meas.t``."""
+        ...
+
+
+def saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clip to +-limit; also return which joints were clipped (saturation is counted)."""
+    clipped = np.clip(tau, -limit, limit)
+    return clipped, clipped != tau

@@ -1,0 +1,71 @@
+"""The paper's metrics (Tables 3-6): mean and mean-square of a signal over a time window.
+
+"Mean-square" is reported as the root of the mean square (RMS), in the signal's own unit: the
+paper tabulates it in degrees (and deg/s), which only an RMS can be. Accumulators stream, so a
+40 s run or a long bag needs no arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class WindowStats:
+    """Streaming mean, mean |x|, RMS and max |x| of each channel for samples with lo <= t <= hi."""
+
+    lo: float
+    hi: float
+    n_channels: int
+    count: int = 0
+    total: np.ndarray = field(init=False)
+    total_abs: np.ndarray = field(init=False)
+    total_sq: np.ndarray = field(init=False)
+    max_abs: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.total = np.zeros(self.n_channels)
+        self.total_abs = np.zeros(self.n_channels)
+        self.total_sq = np.zeros(self.n_channels)
+        self.max_abs = np.zeros(self.n_channels)
+
+    def add(self, t: float, x: np.ndarray) -> None:
+        if not self.lo - 1e-12 <= t <= self.hi + 1e-12:
+            return
+        x = np.asarray(x, float)
+        self.count += 1
+        self.total += x
+        ax = np.abs(x)
+        self.total_abs += ax
+        self.total_sq += x * x
+        np.maximum(self.max_abs, ax, out=self.max_abs)
+
+    def add_many(self, t: np.ndarray, x: np.ndarray) -> None:
+        """Vectorized add of samples ``x`` (k x n_channels) taken at times ``t`` (k)."""
+        t = np.asarray(t, float)
+        x = np.asarray(x, float).reshape(len(t), self.n_channels)
+        sel = (t >= self.lo - 1e-12) & (t <= self.hi + 1e-12)
+        x = x[sel]
+        if not len(x):
+            return
+        self.count += len(x)
+        self.total += x.sum(axis=0)
+        self.total_abs += np.abs(x).sum(axis=0)
+        self.total_sq += (x * x).sum(axis=0)
+        np.maximum(self.max_abs, np.abs(x).max(axis=0), out=self.max_abs)
+
+    def result(self) -> dict[str, list[float]]:
+        """mean, mean_abs, rms, max_abs per channel (NaN when the window held no sample)."""
+        if self.count == 0:
+            nan = [float("nan")] * self.n_channels
+            return {"mean": nan, "mean_abs": nan, "rms": nan, "max_abs": nan, "count": 0}
+        n = self.count
+        return {
+            "mean": (self.total / n).tolist(),
+            "mean_abs": (self.total_abs / n).tolist(),
+            "rms": np.sqrt(self.total_sq / n).tolist(),
+            "max_abs": self.max_abs.tolist(),
+            "count": n,
+        }

@@ -1,0 +1,205 @@
+"""The plant: the true robot (with the captured object), integrated at the control step.
+
+This is the only place the payload's parameters live (spec section 3). Each control step holds
+the commanded joint torque and the joint disturbance constant (zero-order hold, as a 1 kHz
+digital loop does) and integrates with classic RK4 over ``substeps`` substeps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.core.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
+
+
+class JointDisturbance:
+    """d_i = c sign(thetadot_i) + A sin(w t) + R rand(0,1) (Section 6), from a seeded generator.
+
+    It enters as ``M qdd + C qd + d = tau`` (Eq. 1): the Coulomb part opposes the motion. One
+    draw per joint per control step; the whole term is held over the step.
+    """
+
+    def __init__(self, n_joints: int, enabled: bool, coulomb: float, sine_amplitude: float,
+                 sine_frequency: float, random_amplitude: float, seed: int) -> None:
+        self.n = n_joints
+        self.enabled = enabled
+        self.coulomb = coulomb
+        self.sine_amplitude = sine_amplitude
+        self.sine_frequency = sine_frequency
+        self.random_amplitude = random_amplitude
+        self.rng = np.random.default_rng(seed)
+
+    @classmethod
+    def from_params(cls, n_joints: int, p: Mapping[str, Any]) -> JointDisturbance:
+        return cls(n_joints, p["disturbance.enabled"], p["disturbance.coulomb"],
+                   p["disturbance.sine_amplitude"], p["disturbance.sine_frequency"],
+                   p["disturbance.random_amplitude"], p["disturbance.seed"])
+
+    def __call__(self, t: float, theta_dot: np.ndarray) -> np.ndarray:
+        if not self.enabled:
+            return np.zeros(self.n)
+        rand = self.rng.random(self.n)
+        return (self.coulomb * np.sign(theta_dot)
+                + self.sine_amplitude * np.sin(self.sine_frequency * t)
+                + self.random_amplitude * rand)
+
+
+@dataclass
+class Measurement:
+    """What the sensors report at one instant (spec section 6 topics)."""
+
+    t: float
+    step: int
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    base_pose: np.ndarray  # x0, y0, alpha
+    base_twist: np.ndarray  # v0x, v0y, omega0
+    effort: np.ndarray  # joint torque applied over the step that ended here
+
+    @property
+    def omega0(self) -> float:
+        return float(self.base_twist[2])
+
+
+@dataclass
+class PlantState:
+    """Everything the plant integrates, explicit so nodes and the simulator step it alike."""
+
+    step: int
+    q: np.ndarray
+    v: np.ndarray
+    captured: bool
+    last_tau: np.ndarray
+    last_disturbance: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class Plant:
+    """True free-floating robot: ``step(tau)`` advances one control step of ``dt`` seconds."""
+
+    def __init__(self, params: Mapping[str, Any]) -> None:
+        """``params``: the plant node's view (shared keys plus the plant section)."""
+        self.robot = RobotParams.from_params(params)
+        self.n = self.robot.n_joints
+        self.dt = float(params["run.dt"])
+        self.substeps = int(params["integrator.substeps"])
+        self.payload = PayloadParams.from_params(params)
+        self.payload_mode = params["payload.mode"]
+        self.capture_step: int | None = None
+        self.arm_only = RobotModel(self.robot)
+        if self.payload_mode == "none":
+            self.with_payload = self.arm_only
+        else:
+            self.with_payload = RobotModel(self.robot, self.payload)
+        if self.payload_mode == "capture":
+            # The first step whose start time reaches capture_time.
+            self.capture_step = int(np.ceil(params["payload.capture_time"] / self.dt - 1e-9))
+        self.payload_velocity = np.asarray(params["payload.velocity"], float)
+        self.payload_spin = float(params["payload.spin"])
+        self.disturbance = JointDisturbance.from_params(self.n, params)
+        self.noise_enabled = bool(params["noise.enabled"])
+        self.noise_std = (float(params["noise.position_std"]), float(params["noise.velocity_std"]))
+        self.noise_rng = np.random.default_rng(params["noise.seed"])
+        q0 = np.r_[params["initial.base_position"], params["initial.alpha"],
+                   params["initial.theta"]].astype(float)
+        v0 = np.r_[params["initial.base_velocity"], params["initial.omega0"],
+                   params["initial.theta_dot"]].astype(float)
+        self.state = PlantState(0, q0, v0, self.payload_mode == "attached", np.zeros(self.n),
+                                np.zeros(self.n))
+        self._tau_full = np.zeros(N_BASE + self.n)
+
+    @property
+    def model(self) -> RobotModel:
+        """The model currently integrated (arm only before a capture, with payload after)."""
+        return self.with_payload if self.state.captured else self.arm_only
+
+    @property
+    def t(self) -> float:
+        return self.state.step * self.dt
+
+    def momentum(self) -> Momentum:
+        """Total momentum of the robot (with the payload once it is held).
+
+        Before a capture the free payload is a separate body and is not simulated: the system
+        whose momentum is reported is the robot's. ``momentum_with_free_payload`` adds the
+        payload's momentum as it is at the grasp point, which is what the capture conserves.
+        """
+        return self.model.momentum(self.state.q, self.state.v)
+
+    def momentum_with_free_payload(self) -> Momentum:
+        """Robot plus a free payload at the grasp point with its own velocity and spin."""
+        mom = self.momentum()
+        if self.state.captured or self.payload_mode != "capture":
+            return mom
+        m = self.payload.mass
+        pos = self.with_payload.frame_position(self.state.q, "payload_com")
+        p_pay = m * self.payload_velocity
+        lin = mom.linear + p_pay
+        com = (mom.com * self.arm_only.total_mass + m * pos) / (self.arm_only.total_mass + m)
+        l_origin = (mom.angular_origin + self.payload.inertia * self.payload_spin
+                    + float(pos[0] * p_pay[1] - pos[1] * p_pay[0]))
+        l_cm = l_origin - float(com[0] * lin[1] - com[1] * lin[0])
+        return Momentum(lin, l_cm, l_origin, com)
+
+    def capture(self) -> None:
+        """Perfectly inelastic, momentum-conserving merge of the free payload at the grasp point.
+
+        Generalized momentum is additive: M_c(q) v+ = M_arm(q) v- + J_p^T [m v_p; I w_p], with
+        J_p the payload-CoM Jacobian. The base rows of this are total P and L about the origin,
+        so both are conserved exactly (up to the linear solve's round-off).
+        """
+        st = self.state
+        jac = self.with_payload.frame_jacobian(st.q, "payload_com")
+        h_pay = np.r_[self.payload.mass * self.payload_velocity,
+                      self.payload.inertia * self.payload_spin]
+        gen_momentum = self.arm_only.mass_matrix(st.q) @ st.v + jac.T @ h_pay
+        st.v = np.linalg.solve(self.with_payload.mass_matrix(st.q), gen_momentum)
+        st.captured = True
+
+    def measure(self) -> Measurement:
+        """Sensor outputs for the current state, with seeded noise if enabled."""
+        st = self.state
+        q, v = st.q, st.v
+        if self.noise_enabled:
+            q = q + self.noise_rng.normal(0.0, self.noise_std[0], q.shape)
+            v = v + self.noise_rng.normal(0.0, self.noise_std[1], v.shape)
+        return Measurement(self.t, st.step, q[N_BASE:].copy(), v[N_BASE:].copy(),
+                           q[:N_BASE].copy(), v[:N_BASE].copy(), st.last_tau.copy())
+
+    def step(self, tau: np.ndarray) -> Measurement:
+        """Advance one control step holding joint torque ``tau`` (N m); return the new reading."""
+        st = self.state
+        if self.capture_step is not None and not st.captured and st.step >= self.capture_step:
+            self.capture()
+        tau = np.asarray(tau, float)
+        d = self.disturbance(self.t, st.v[N_BASE:])
+        self._tau_full[N_BASE:] = tau - d
+        st.q, st.v = rk4(self.model, st.q, st.v, self._tau_full, self.dt, self.substeps)
+        st.step += 1
+        st.last_tau = tau.copy()
+        st.last_disturbance = d
+        return self.measure()
+
+
+def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,
+        substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Classic RK4 of (q, v)' = (v, ABA(q, v, tau)) over dt in ``substeps`` equal substeps.
+
+    q is a plain vector (prismatic and revolute-z joints), so the update is additive.
+    """
+    h = dt / substeps
+    fd = model.forward_dynamics
+    for _ in range(substeps):
+        a1 = fd(q, v, tau)
+        q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
+        a2 = fd(q2, v2, tau)
+        q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
+        a3 = fd(q3, v3, tau)
+        q4, v4 = q + h * v3, v + h * a3
+        a4 = fd(q4, v4, tau)
+        q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    return q, v

@@ -1,0 +1,298 @@
+"""Load and validate ROS 2 parameter YAML files before anything starts.
+
+Files have the ROS 2 layout (``node_name: {ros__parameters: {...}}``, ``/**`` for parameters
+every node reads) so they also load with ``--ros-args --params-file``. Later files override
+earlier ones key by key. Every problem is collected and reported at once, each naming the file,
+the key and what is allowed; nothing is run or written when any is found.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from spacebot_ros.params.schema import (
+    BOOL,
+    DOUBLE,
+    DOUBLE_ARRAY,
+    INTEGER,
+    INTEGER_ARRAY,
+    SCHEMA,
+    SHARED,
+    STRING,
+    STRING_ARRAY,
+    ParamSpec,
+    sections_declaring,
+)
+
+ROS_PARAMETERS = "ros__parameters"
+
+
+class ConfigError(ValueError):
+    """A parameter file was refused; ``problems`` lists every 'file: key: what is wrong'."""
+
+    def __init__(self, problems: Sequence[str]) -> None:
+        self.problems = list(problems)
+        super().__init__("invalid parameters:\n  " + "\n  ".join(self.problems))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        seen[key] = 1
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
+)
+
+
+@dataclass
+class Params:
+    """Validated parameters, defaults filled, per section; plus where each value came from."""
+
+    values: dict[str, dict[str, Any]]
+    origin: dict[tuple[str, str], str] = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)  # path -> text, for run metadata
+
+    @property
+    def shared(self) -> dict[str, Any]:
+        return self.values[SHARED]
+
+    def node(self, name: str) -> dict[str, Any]:
+        """What node ``name`` receives from the files: the shared keys plus its own section."""
+        return {**self.values[SHARED], **self.values[name]}
+
+    def get(self, section: str, key: str) -> Any:
+        return self.values[section][key]
+
+    def with_overrides(self, overrides: Mapping[str, Mapping[str, Any]],
+                       source: str = "<command line>") -> Params:
+        """A copy with ``{section: {key: value}}`` applied and re-validated."""
+        problems: list[str] = []
+        values = copy.deepcopy(self.values)
+        origin = dict(self.origin)
+        for section, entries in overrides.items():
+            _apply_section(source, section, entries, values, origin, problems)
+        _cross_check(values, origin, problems)
+        if problems:
+            raise ConfigError(problems)
+        return Params(values, origin, dict(self.files))
+
+
+def defaults() -> dict[str, dict[str, Any]]:
+    return {sec: {k: copy.deepcopy(s.default) for k, s in specs.items()}
+            for sec, specs in SCHEMA.items()}
+
+
+def load_params(paths: Sequence[str | Path] = (),
+                overrides: Mapping[str, Mapping[str, Any]] | None = None) -> Params:
+    """Validate ``paths`` in order (later override earlier) over the schema defaults.
+
+    Raises ConfigError listing every problem; returns Params otherwise.
+    """
+    problems: list[str] = []
+    values = defaults()
+    origin: dict[tuple[str, str], str] = {}
+    files: dict[str, str] = {}
+    for path in paths:
+        name = str(path)
+        doc = _read_yaml(Path(path), problems)
+        if doc is None:
+            continue
+        files[name] = Path(path).read_text(encoding="utf-8")
+        for section, body in doc.items():
+            section = str(section)
+            if section not in SCHEMA:
+                problems.append(
+                    f"{name}: section {section!r} is not a node of this bench; allowed: "
+                    + ", ".join(repr(s) for s in SCHEMA))
+                continue
+            if not isinstance(body, Mapping) or set(body) != {ROS_PARAMETERS}:
+                problems.append(
+                    f"{name}: section {section!r} must hold exactly one key "
+                    f"{ROS_PARAMETERS!r} (ROS 2 parameter file layout)")
+                continue
+            entries = body[ROS_PARAMETERS]
+            if entries is None:
+                continue
+            if not isinstance(entries, Mapping):
+                problems.append(f"{name}: {section}.{ROS_PARAMETERS} must be a mapping of "
+                                "parameter names to values")
+                continue
+            _apply_section(name, section, entries, values, origin, problems)
+    if overrides:
+        for section, entries in overrides.items():
+            _apply_section("<command line>", section, entries, values, origin, problems)
+    _cross_check(values, origin, problems)
+    if problems:
+        raise ConfigError(problems)
+    return Params(values, origin, files)
+
+
+def _read_yaml(path: Path, problems: list[str]) -> Mapping[str, Any] | None:
+    name = str(path)
+    if not path.exists():
+        problems.append(f"{name}: no such parameter file")
+        return None
+    if not path.is_file():
+        problems.append(f"{name}: not a regular file")
+        return None
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        problems.append(f"{name}: cannot be read ({exc})")
+        return None
+    try:
+        doc = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        problems.append(f"{name}: not valid YAML{where}: {what}")
+        return None
+    if doc is None:
+        problems.append(f"{name}: the file is empty; expected sections like "
+                        f"'plant: {{{ROS_PARAMETERS}: ...}}'")
+        return None
+    if not isinstance(doc, Mapping):
+        problems.append(f"{name}: top level must be a mapping of node names "
+                        f"(allowed: {', '.join(SCHEMA)}), got {type(doc).__name__}")
+        return None
+    return doc
+
+
+def _flatten(prefix: str, entries: Mapping[Any, Any], out: dict[str, Any]) -> None:
+    for key, value in entries.items():
+        full = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            _flatten(full + ".", value, out)
+        else:
+            out[full] = value
+
+
+def _apply_section(name: str, section: str, entries: Mapping[str, Any],
+                   values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
+                   problems: list[str]) -> None:
+    flat: dict[str, Any] = {}
+    _flatten("", entries, flat)
+    specs = SCHEMA[section]
+    for key, value in flat.items():
+        spec = specs.get(key)
+        if spec is None:
+            problems.append(f"{name}: {_where(section, key)}: {_unknown_hint(section, key)}")
+            continue
+        problem = check_value(spec, value)
+        if problem:
+            problems.append(f"{name}: {_where(section, key)} = {value!r}: {problem}; "
+                            f"allowed: {spec.allowed()}")
+            continue
+        values[section][key] = copy.deepcopy(value)
+        origin[(section, key)] = name
+
+
+def _where(section: str, key: str) -> str:
+    return f"{section}.{key}" if section != SHARED else f"/**.{key}"
+
+
+def _unknown_hint(section: str, key: str) -> str:
+    elsewhere = [s for s in sections_declaring(key) if s != section]
+    if elsewhere:
+        return f"unknown key here; it belongs in section {elsewhere[0]!r}"
+    close = difflib.get_close_matches(key, list(SCHEMA[section]), n=3)
+    hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+    return f"unknown key{hint} (keys of {section!r}: {', '.join(sorted(SCHEMA[section]))})"
+
+
+def _is_number(value: Any, integer: bool) -> bool:
+    if isinstance(value, bool):
+        return False
+    return isinstance(value, int) if integer else isinstance(value, float)
+
+
+def check_value(spec: ParamSpec, value: Any) -> str | None:
+    """The problem with ``value`` under ``spec``, or None if it is allowed."""
+    scalar = spec.type in (DOUBLE, INTEGER, BOOL, STRING)
+    if scalar:
+        items = [value]
+    else:
+        if not isinstance(value, list):
+            return f"expected a list, got {type(value).__name__}"
+        if not value:
+            return "empty list"
+        items = value
+    elem = {DOUBLE_ARRAY: DOUBLE, INTEGER_ARRAY: INTEGER, STRING_ARRAY: STRING}.get(
+        spec.type, spec.type)
+    for item in items:
+        if elem in (DOUBLE, INTEGER):
+            if not _is_number(item, elem == INTEGER):
+                got = type(item).__name__
+                if elem == DOUBLE and _is_number(item, True):
+                    return ("expected a floating-point number, got the integer "
+                            f"{item} (ROS 2 parameters are typed: write {item}.0)")
+                return f"expected {'an integer' if elem == INTEGER else 'a float'}, got {got}"
+            if elem == DOUBLE and not math.isfinite(item):
+                return "not a finite number"
+            if spec.low is not None and (item <= spec.low if spec.low_open else item < spec.low):
+                return "out of range"
+            if spec.high is not None and item > spec.high:
+                return "out of range"
+        elif elem == BOOL:
+            if not isinstance(item, bool):
+                return f"expected true or false, got {type(item).__name__}"
+        elif elem == STRING:
+            if not isinstance(item, str):
+                return f"expected a string, got {type(item).__name__}"
+            if spec.choices and item not in spec.choices:
+                return "not an allowed choice"
+    if spec.length is not None and len(items) != spec.length:
+        return f"expected {spec.length} elements, got {len(items)}"
+    return None
+
+
+def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
+                 problems: list[str]) -> None:
+    """Relations between keys: array lengths, windows, capture inside the run."""
+
+    def src(section: str, key: str) -> str:
+        return origin.get((section, key), "<defaults>")
+
+    for section, specs in SCHEMA.items():
+        for key, spec in specs.items():
+            if spec.length_of is None:
+                continue
+            want = len(values[SHARED][spec.length_of])
+            got = len(values[section][key])
+            if got != want:
+                problems.append(
+                    f"{src(section, key)}: {_where(section, key)} has {got} elements; allowed: "
+                    f"one per joint, as many as {spec.length_of} ({want})")
+    shared = values[SHARED]
+    lo, hi = shared["run.metrics_window"]
+    if not lo < hi:
+        problems.append(f"{src(SHARED, 'run.metrics_window')}: /**.run.metrics_window = "
+                        f"{[lo, hi]!r}: start must be before end")
+    plant = values["plant"]
+    if plant["payload.mode"] == "capture" and plant["payload.capture_time"] >= shared[
+            "run.duration"]:
+        problems.append(
+            f"{src('plant', 'payload.capture_time')}: plant.payload.capture_time = "
+            f"{plant['payload.capture_time']!r}: must fall inside the run; allowed: "
+            f"[0, run.duration = {shared['run.duration']!r})")

@@ -1,0 +1,200 @@
+"""Every parameter of the bench: type, default, range and description, in one table.
+
+The same table validates the YAML files before anything starts, fills defaults for the
+in-process simulator, and declares the ROS 2 parameters (with descriptors) in the nodes, so a
+file that passes here is accepted by every node and vice versa.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+DOUBLE = "double"
+INTEGER = "integer"
+BOOL = "bool"
+STRING = "string"
+DOUBLE_ARRAY = "double_array"
+INTEGER_ARRAY = "integer_array"
+STRING_ARRAY = "string_array"
+
+SHARED = "/**"
+"""Parameters every node reads (the nominal robot, the initial state, the run)."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One typed, ranged, described parameter."""
+
+    type: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False  # True: value must be > low (else >= low)
+    choices: tuple[str, ...] = ()
+    length: int | None = None  # fixed array length, if any
+    length_of: str | None = None  # array must be as long as this other (shared) array
+
+    def allowed(self) -> str:
+        """Human-readable statement of what values are allowed."""
+        kind = {
+            DOUBLE: "a floating-point number (write 1.0, not 1)",
+            INTEGER: "an integer",
+            BOOL: "true or false",
+            STRING: "a string",
+            DOUBLE_ARRAY: "a list of floating-point numbers",
+            INTEGER_ARRAY: "a list of integers",
+            STRING_ARRAY: "a list of strings",
+        }[self.type]
+        parts = [kind]
+        if self.choices:
+            parts.append("one of " + ", ".join(repr(c) for c in self.choices))
+        if self.low is not None or self.high is not None:
+            lo = "-inf" if self.low is None else f"{self.low:g}"
+            hi = "inf" if self.high is None else f"{self.high:g}"
+            parts.append(f"each in {'(' if self.low_open else '['}{lo}, {hi}]")
+        if self.length is not None:
+            parts.append(f"of length {self.length}")
+        if self.length_of is not None:
+            parts.append(f"as long as {self.length_of}")
+        return ", ".join(parts)
+
+
+def _d(default: float, desc: str, low: float | None = None, high: float | None = None,
+       low_open: bool = False) -> ParamSpec:
+    return ParamSpec(DOUBLE, default, desc, low, high, low_open)
+
+
+def _da(default: list[float], desc: str, low: float | None = None, high: float | None = None,
+        low_open: bool = False, length: int | None = None,
+        length_of: str | None = None) -> ParamSpec:
+    return ParamSpec(DOUBLE_ARRAY, default, desc, low, high, low_open, length=length,
+                     length_of=length_of)
+
+
+def _i(default: int, desc: str, low: int | None = None, high: int | None = None) -> ParamSpec:
+    return ParamSpec(INTEGER, default, desc, low, high)
+
+
+def _b(default: bool, desc: str) -> ParamSpec:
+    return ParamSpec(BOOL, default, desc)
+
+
+def _s(default: str, desc: str, choices: tuple[str, ...] = ()) -> ParamSpec:
+    return ParamSpec(STRING, default, desc, choices=choices)
+
+
+MASS_MAX = 1.0e6
+LINKS = "robot.links.mass"
+
+SHARED_PARAMS: dict[str, ParamSpec] = {
+    # Table 1: the nominal (pre-capture) robot, known to every node.
+    "robot.base.mass": _d(500.0, "Spacecraft base mass m0 (kg), Table 1", 0.0, MASS_MAX, True),
+    "robot.base.inertia": _d(500.0, "Base inertia Iz0 about its CoM (kg m^2), Table 1",
+                             0.0, MASS_MAX, True),
+    "robot.base.joint1_offset": _d(0.4, "b0: base CoM to joint 1 along the base x-axis (m)",
+                                   0.0, 100.0),
+    "robot.links.mass": _da([10.0] * 4, "Link masses m1..mn (kg), Table 1", 0.0, MASS_MAX, True),
+    "robot.links.inertia": _da([0.5] * 4, "Link inertias Iz about each link CoM (kg m^2)",
+                               0.0, MASS_MAX, True, length_of=LINKS),
+    "robot.links.a": _da([0.25] * 4, "a_i: joint i to the CoM of link i (m)", 0.0, 100.0,
+                         length_of=LINKS),
+    "robot.links.b": _da([0.25] * 4, "b_i: CoM of link i to joint i+1 (m)", 0.0, 100.0,
+                         length_of=LINKS),
+    "robot.joint_names": ParamSpec(STRING_ARRAY, ["j1", "j2", "j3", "j4"],
+                                   "Joint names in JointState messages", length_of=LINKS),
+    # Table 2: initial state.
+    "initial.base_position": _da([0.0, 0.0], "Base CoM (x0, y0) in the inertial frame (m)",
+                                 -1e6, 1e6, length=2),
+    "initial.alpha": _d(0.0, "Base attitude alpha(0) (rad)", -math.pi, math.pi),
+    "initial.base_velocity": _da([0.5, 0.2], "Base CoM velocity v0(0) (m/s), Table 2",
+                                 -100.0, 100.0, length=2),
+    "initial.omega0": _d(0.1, "Base angular velocity omega0(0) (rad/s), Table 2", -10.0, 10.0),
+    "initial.theta": _da([0.0, math.pi / 2, 0.0, -math.pi / 2], "Joint angles theta(0) (rad)",
+                         -2 * math.pi, 2 * math.pi, length_of=LINKS),
+    "initial.theta_dot": _da([0.0] * 4, "Joint rates theta_dot(0) (rad/s)", -10.0, 10.0,
+                             length_of=LINKS),
+    # The run.
+    "run.dt": _d(0.001, "Control step (s): the 1 kHz loop", 1e-5, 0.1, True),
+    "run.duration": _d(40.0, "Simulated duration (s)", 0.0, 1e5, True),
+    "run.mode": _s("lockstep", "Node-graph timing: lockstep (deterministic, /clock) or "
+                   "realtime (1 ms wall timer, zero-order hold)", ("lockstep", "realtime")),
+    "run.metrics_window": _da([5.0, 40.0], "Window [start, end] (s) of the paper's metrics",
+                              0.0, 1e5, length=2),
+    "run.name": _s("default", "Scenario name, used in the run id"),
+    # Topic names (spec section 6); every node reads the same table.
+    "topics.joint_states": _s("/spacebot/joint_states", "sensor_msgs/JointState, plant out"),
+    "topics.base_twist": _s("/spacebot/base_twist", "geometry_msgs/TwistStamped, plant out"),
+    "topics.base_pose": _s("/spacebot/base_pose", "geometry_msgs/PoseStamped, plant out"),
+    "topics.reference": _s("/spacebot/reference", "trajectory_msgs/JointTrajectory, planner out"),
+    "topics.torque_cmd": _s("/spacebot/torque_cmd", "std_msgs/Float64MultiArray, controller out"),
+    "topics.run_info": _s("/spacebot/run_info", "std_msgs/String (JSON run metadata), latched"),
+}
+
+PLANT_PARAMS: dict[str, ParamSpec] = {
+    # The truth about the captured object lives only here (spec section 3).
+    "payload.mode": _s("attached", "attached: payload on link n from t = 0 (the paper); "
+                       "capture: merged at payload.capture_time; none: no payload",
+                       ("attached", "capture", "none")),
+    "payload.mass": _d(20.0, "Captured object mass (kg), Table 1", 0.0, MASS_MAX, True),
+    "payload.inertia": _d(5.0, "Captured object inertia Iz about its CoM (kg m^2), Table 1",
+                          0.0, MASS_MAX, True),
+    "payload.offset": _d(0.5, "Payload CoM beyond the tip of link n, along link n (m)",
+                         -100.0, 100.0),
+    "payload.lateral_offset": _d(0.0, "Payload CoM offset perpendicular to link n (m)",
+                                 -100.0, 100.0),
+    "payload.capture_time": _d(10.0, "Capture instant (s) when payload.mode is capture",
+                               0.0, 1e5),
+    "payload.velocity": _da([0.0, 0.0], "Free payload CoM velocity before capture (m/s)",
+                            -100.0, 100.0, length=2),
+    "payload.spin": _d(0.25, "Free payload angular velocity before capture (rad/s)",
+                       -100.0, 100.0),
+    # Section 6: d_i = coulomb*sign(thdot_i) + sine_amplitude*sin(sine_frequency*t)
+    #                  + random_amplitude*rand(0,1)
+    "disturbance.enabled": _b(True, "Apply the joint disturbance d_i of Section 6"),
+    "disturbance.coulomb": _d(0.8, "Coulomb term coefficient (N m)", 0.0, 1e4),
+    "disturbance.sine_amplitude": _d(5.0, "Sine term amplitude (N m)", 0.0, 1e4),
+    "disturbance.sine_frequency": _d(10.0, "Sine term angular frequency (rad/s)", 0.0, 1e4),
+    "disturbance.random_amplitude": _d(2.0, "Uniform(0,1) term amplitude (N m)", 0.0, 1e4),
+    "disturbance.seed": _i(1, "Seed of the disturbance generator", 0, 2**31 - 1),
+    "integrator.substeps": _i(1, "RK4 substeps per control step", 1, 1000),
+    "noise.enabled": _b(False, "Add seeded Gaussian noise to the sensor outputs"),
+    "noise.position_std": _d(0.0, "Std of angle/position noise (rad or m)", 0.0, 1.0),
+    "noise.velocity_std": _d(0.0, "Std of rate noise (rad/s or m/s)", 0.0, 1.0),
+    "noise.seed": _i(2, "Seed of the sensor-noise generator", 0, 2**31 - 1),
+}
+
+PLANNER_PARAMS: dict[str, ParamSpec] = {
+    "kind": _s("hold", "Reference source: hold keeps the initial joint angles",
+                       ("hold",)),
+}
+
+CONTROLLER_PARAMS: dict[str, ParamSpec] = {
+    "scheme": _s("pd", "Joint controller scheme", ("pd",)),
+    "pd.kp": _da([400.0] * 4, "PD stiffness per joint (N m/rad)", 0.0, 1e7, True,
+                            length_of=LINKS),
+    "pd.kd": _da([80.0] * 4, "PD damping per joint (N m s/rad)", 0.0, 1e6, True,
+                            length_of=LINKS),
+    "torque_limit": _da([200.0] * 4, "Joint torque saturation (N m)", 0.0, 1e6, True,
+                                   length_of=LINKS),
+}
+
+RECORDER_PARAMS: dict[str, ParamSpec] = {
+    "bag_root": _s("bags", "Directory under which run directories are created"),
+}
+
+SCHEMA: dict[str, dict[str, ParamSpec]] = {
+    SHARED: SHARED_PARAMS,
+    "plant": PLANT_PARAMS,
+    "planner": PLANNER_PARAMS,
+    "controller": CONTROLLER_PARAMS,
+    "recorder": RECORDER_PARAMS,
+}
+SECTIONS: tuple[str, ...] = tuple(SCHEMA)
+
+
+def sections_declaring(key: str) -> list[str]:
+    """Sections whose schema declares ``key`` (for 'this key belongs in ...' hints)."""
+    return [section for section, specs in SCHEMA.items() if key in specs]

@@ -1,0 +1,135 @@
+"""In-process simulator (spec section 7): plant, planner and controller stepped in one process.
+
+Its loop is step for step the node graph's lockstep loop: the plant reports state k, the planner
+and controller answer with the torque for step k, the plant integrates step k with it held. It
+writes the same bag topics as the graph and computes the same metrics live.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.bag import encode
+from spacebot_ros.bag.topics import TOPICS
+from spacebot_ros.bag.writer import RunBag, new_run_dir
+from spacebot_ros.core.factory import make_controller, make_planner
+from spacebot_ros.core.interfaces import Controller, Planner
+from spacebot_ros.core.metrics import WindowStats
+from spacebot_ros.core.plant import Plant
+from spacebot_ros.params import Params
+from spacebot_ros.runinfo import run_info_json, run_summary_json
+
+Progress = Callable[[float, float, float, float], None]  # t, duration, rtf, |omega0|
+
+
+@dataclass
+class SimResult:
+    """What a run produced: where the bag is, how fast it ran, the paper's metrics."""
+
+    bag: Path | None
+    steps: int
+    wall_time: float
+    sim_time: float
+    metrics: dict[str, Any]
+    final_q: np.ndarray
+    final_v: np.ndarray
+    momentum_drift: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+class Simulator:
+    """Run one scenario in process; planner/controller default to those named in params."""
+
+    def __init__(self, params: Params, planner: Planner | None = None,
+                 controller: Controller | None = None) -> None:
+        self.params = params
+        self.plant = Plant(params.node("plant"))
+        self.planner = planner or make_planner(params.node("planner"))
+        self.controller = controller or make_controller(params.node("controller"))
+        self.names = list(params.shared["robot.joint_names"])
+        self.dt = float(params.shared["run.dt"])
+        self.steps = int(round(params.shared["run.duration"] / self.dt))
+        self.encoders = encode.StepEncoders(self.names)
+
+    def run(self, bag_root: str | Path | None = "bags", progress: Progress | None = None,
+            progress_every: float = 1.0) -> SimResult:
+        """Run to the end; write ``<bag_root>/<run-id>/`` unless bag_root is None."""
+        n = self.plant.n
+        lo, hi = self.params.shared["run.metrics_window"]
+        err_stats = WindowStats(lo, hi, n)
+        omega_stats = WindowStats(lo, hi, 1)
+        bag = self._open_bag(bag_root) if bag_root is not None else None
+        dt_ns = int(round(self.dt * 1e9))
+        mom0 = self.plant.momentum()
+        saturations = 0
+        start = time.perf_counter()
+        last_report = start
+        meas = self.plant.measure()
+        try:
+            for k in range(self.steps):
+                ref = self.planner.step(meas)
+                out = self.controller.step(meas, ref)
+                saturations += int(np.count_nonzero(out.saturated))
+                err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
+                omega_stats.add(meas.t, [math.degrees(meas.omega0)])
+                if bag is not None:
+                    self._record(bag, k * dt_ns, meas, ref, out.tau)
+                meas = self.plant.step(out.tau)
+                if progress is not None and (now := time.perf_counter()) - last_report > \
+                        progress_every:
+                    last_report = now
+                    progress(meas.t, self.steps * self.dt, meas.t / (now - start),
+                             abs(meas.omega0))
+        finally:
+            if bag is not None:
+                bag.close()
+        wall = time.perf_counter() - start
+        mom1 = self.plant.momentum()
+        metrics = {
+            "window_s": [lo, hi],
+            "tracking_error_deg": err_stats.result(),
+            "omega0_deg_s": omega_stats.result(),
+            "final_alpha_deg": math.degrees(float(self.plant.state.q[2])),
+            "alpha_drift_deg": math.degrees(float(self.plant.state.q[2])
+                                            - self.params.shared["initial.alpha"]),
+            "saturated_joint_steps": saturations,
+        }
+        drift = {
+            "linear": float(np.linalg.norm(mom1.linear - mom0.linear)
+                            / max(np.linalg.norm(mom0.linear), 1e-300)),
+            "angular_cm": abs(mom1.angular_cm - mom0.angular_cm) / max(abs(mom0.angular_cm),
+                                                                         1e-300),
+            "angular_origin": abs(mom1.angular_origin - mom0.angular_origin)
+            / max(abs(mom0.angular_origin), 1e-300),
+        }
+        return SimResult(bag.path if bag else None, self.steps, wall, self.steps * self.dt,
+                         metrics, self.plant.state.q.copy(), self.plant.state.v.copy(), drift)
+
+    def _open_bag(self, bag_root: str | Path) -> RunBag:
+        path = new_run_dir(bag_root, self.params.shared["run.name"], "sim")
+        bag = RunBag(path, encode.TYPESTORE)
+        for spec in TOPICS.values():
+            bag.add_topic(spec)
+        info = run_info_json(self.params, "sim", {"coupling": "zoh", "steps": self.steps})
+        bag.set_run_info(run_summary_json(info))
+        bag.write(TOPICS["run_info"].name, 0, encode.string(info))
+        return bag
+
+    def _record(self, bag: RunBag, t_ns: int, meas, ref, tau: np.ndarray) -> None:
+        enc = self.encoders
+        bag.write(TOPICS["joint_states"].name, t_ns,
+                  enc.joint_state(t_ns, meas.theta, meas.theta_dot, meas.effort))
+        bag.write(TOPICS["base_twist"].name, t_ns, enc.base_twist(t_ns, meas.base_twist))
+        bag.write(TOPICS["base_pose"].name, t_ns, enc.base_pose(t_ns, meas.base_pose))
+        bag.write(TOPICS["reference"].name, t_ns, enc.reference(t_ns, ref.q_d, ref.qd_d, ref.qdd_d))
+        bag.write(TOPICS["torque_cmd"].name, t_ns, enc.torque(tau))

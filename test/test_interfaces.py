@@ -1,0 +1,317 @@
+"""spacebot_msgs (msg_defs/): generated types, live DDS transport, and rosbags compatibility.
+
+Spec section 6: the internal states are .msg types, published live where the install can build
+them and written to bags with the .msg text as schema. These tests check that the built types
+keep every value through CDR, travel between two processes over real DDS, and that rosbags,
+given only the .msg text, reads the very bytes rclpy and DDS produce (and the reverse).
+
+Without a built spacebot_msgs the ROS-side tests skip, unless SPACEBOT_REQUIRE_MSGS is set.
+"""
+
+from __future__ import annotations
+
+import array
+import dataclasses
+import importlib
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import pytest
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from spacebot_ros import msg_schemas
+
+MSG_NAMES = ("IdentifierState", "ControllerTerms", "PsoState", "Momentum")
+# The interface contract other modules code against (field names, in declaration order).
+FIELDS = {
+    "IdentifierState": [
+        "header",
+        "kind",
+        "reading",
+        "theta_hat",
+        "rows",
+        "cols",
+        "eps1",
+        "eps2",
+        "trace_pn",
+        "n_samples",
+    ],
+    "ControllerTerms": [
+        "header",
+        "e",
+        "r",
+        "tau_pd",
+        "tau_a",
+        "tau_r",
+        "tau_cmd",
+        "beta_norm",
+        "saturated",
+        "saturation_count",
+    ],
+    "PsoState": ["header", "best_fitness", "fitness_in_use", "adopted_count", "iteration"],
+    "Momentum": ["header", "p_x", "p_y", "l_com", "l_origin", "com_x", "com_y", "t"],
+}
+U64_MAX = 2**64 - 1
+
+
+def _import_msgs() -> ModuleType:
+    """spacebot_msgs.msg, or skip / fail (SPACEBOT_REQUIRE_MSGS) when it is not built."""
+    try:
+        importlib.import_module("rclpy.serialization")
+        return importlib.import_module("spacebot_msgs.msg")
+    except ImportError as exc:
+        why = f"spacebot_msgs not importable in {sys.executable} ({exc}): run build_interfaces.sh"
+        if os.environ.get("SPACEBOT_REQUIRE_MSGS"):
+            pytest.fail(f"SPACEBOT_REQUIRE_MSGS is set but {why}")
+        pytest.skip(why)
+
+
+@pytest.fixture(scope="module")
+def msgs() -> ModuleType:
+    return _import_msgs()
+
+
+@pytest.fixture(scope="module")
+def typestore() -> Any:
+    """A Jazzy rosbags typestore with our types registered from the .msg text alone."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    msg_schemas.register_types(store)
+    return store
+
+
+def _stamp(msg: Any, sec: int, nanosec: int, frame: str) -> Any:
+    msg.header.stamp.sec = sec
+    msg.header.stamp.nanosec = nanosec
+    msg.header.frame_id = frame
+    return msg
+
+
+def _samples(m: ModuleType) -> dict[str, Any]:
+    """One realistic message per type (4 joints), with values that expose lossy handling:
+    non-round and extreme floats, -0.0, uint64 max, mixed bools, a negative stamp second."""
+    e = [0.1, -2.5e-7, 1.0e300, -0.0]
+    ident = m.IdentifierState(
+        kind="sw_rls",
+        reading="theta",
+        theta_hat=[0.1 * k - 0.35 for k in range(12)],
+        rows=4,
+        cols=3,
+        eps1=[1.25e-3],
+        eps2=[-7.5e-4],
+        trace_pn=4.8,
+        n_samples=U64_MAX,
+    )
+    terms = m.ControllerTerms(
+        e=e,
+        r=[3.0, -1.0 / 3.0, 5e-324, 2.0],
+        tau_pd=[-12.5, 0.0, 1.1, 9.9],
+        tau_a=[0.3, 0.7, -0.2, 1e-9],
+        tau_r=[-2.0, 2.0, 0.5, -0.5],
+        tau_cmd=[150.0, -150.0, 42.0, -1.5],
+        beta_norm=[0.0, 3.14159, 2.71828, 1e6],
+        saturated=[True, False, False, True],
+        saturation_count=123456789012,
+    )
+    pso = m.PsoState(
+        best_fitness=[1e-6, 2.5e-3, 0.125, 7.0],
+        fitness_in_use=[2e-6, 2.5e-3, 0.25, 8.0],
+        adopted_count=[0, 1, 17, U64_MAX],
+        iteration=400,
+    )
+    mom = m.Momentum(
+        p_x=259.0, p_y=103.6, l_com=-12.34, l_origin=56.78, com_x=0.0123, com_y=-0.0456, t=5.001
+    )
+    return {
+        "IdentifierState": _stamp(ident, 12, 345000000, "spacebot"),
+        "ControllerTerms": _stamp(terms, -1, 999999999, "j1..j4"),
+        "PsoState": _stamp(pso, 40, 0, ""),
+        "Momentum": _stamp(mom, 5, 1000000, "world"),
+    }
+
+
+def _plain(obj: Any) -> Any:
+    """Nested plain-Python form of an rclpy or rosbags message, for exact comparison."""
+    if hasattr(obj, "get_fields_and_field_types"):
+        return {k: _plain(getattr(obj, k)) for k in obj.get_fields_and_field_types()}
+    if dataclasses.is_dataclass(obj):
+        return {k: _plain(getattr(obj, k)) for k in _field_names(obj)}
+    if isinstance(obj, (np.ndarray, array.array)):
+        return obj.tolist()
+    if isinstance(obj, (list, tuple)):
+        return [_plain(x) for x in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def _field_names(cls: Any) -> list[str]:
+    """Declared fields of a rosbags message class (without its __msgtype__ marker)."""
+    return [f.name for f in dataclasses.fields(cls) if not f.name.startswith("__")]
+
+
+def _assert_same(a: Any, b: Any) -> None:
+    """Exact equality, including the sign of zero: CDR must be bit-exact."""
+    pa, pb = _plain(a), _plain(b)
+    assert pa == pb
+    assert repr(pa) == repr(pb)  # -0.0 == 0.0, but their reprs differ
+
+
+# ---------------------------------------------------------------- (a) rclpy types, CDR round trip
+
+
+def test_all_four_types_import_and_round_trip_through_rclpy_cdr_bit_exactly(msgs: ModuleType):
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    for name, msg in _samples(msgs).items():
+        assert list(msg.get_fields_and_field_types()) == FIELDS[name], name
+        data = serialize_message(msg)
+        back = deserialize_message(data, getattr(msgs, name))
+        _assert_same(back, msg)
+        assert back == msg, name
+
+
+def test_installed_definitions_are_the_source_definitions(msgs: ModuleType):
+    """A stale build (msg_defs edited, not rebuilt) would publish a schema the bags don't match."""
+    installed = msg_schemas.msg_dir()
+    assert installed != msg_schemas.SOURCE_MSG_DIR, "spacebot_msgs imports but share/ has no .msg"
+    for name in MSG_NAMES:
+        src = (msg_schemas.SOURCE_MSG_DIR / f"{name}.msg").read_text(encoding="utf-8")
+        assert (installed / f"{name}.msg").read_text(encoding="utf-8") == src, name
+
+
+# ------------------------------------------------------------- (b) two processes over real DDS
+
+PUBLISHER = textwrap.dedent(
+    """
+    import sys, time
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from spacebot_msgs.msg import Momentum
+
+    topic, deadline = sys.argv[1], time.monotonic() + float(sys.argv[2])
+    rclpy.init()
+    node = rclpy.create_node("spacebot_test_publisher")
+    pub = node.create_publisher(Momentum, topic, 10)
+    msg = Momentum(p_x=259.0, p_y=-103.625, l_com=1e-12, l_origin=-7.0, com_x=0.5, com_y=-0.25)
+    msg.header.frame_id = f"pid-{__import__('os').getpid()}"
+    k = 0
+    try:
+        while rclpy.ok() and time.monotonic() < deadline:
+            msg.t = 0.001 * k
+            msg.header.stamp.nanosec = k
+            pub.publish(msg)
+            k += 1
+            time.sleep(0.02)
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+    except Exception:  # SIGTERM shuts the context down mid-publish: that is a normal stop
+        if rclpy.ok():
+            raise
+    """
+)
+
+
+@pytest.fixture
+def ros_localhost_env(monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
+    """Localhost-only discovery on a domain chosen per test run, so parallel runs don't mix."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(100 + os.getpid() % 101))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    monkeypatch.delenv("ROS_LOCALHOST_ONLY", raising=False)
+    monkeypatch.delenv("ROS_STATIC_PEERS", raising=False)
+    return dict(os.environ)
+
+
+def test_momentum_published_by_another_process_arrives_over_dds_with_its_values(
+    msgs: ModuleType, typestore: Any, ros_localhost_env: dict[str, str], tmp_path: Path
+):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.serialization import deserialize_message
+
+    topic = f"/spacebot_test/momentum_{os.getpid()}"
+    log = tmp_path / "publisher.log"
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", PUBLISHER, topic, "30"],
+            env=ros_localhost_env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    received: list[bytes] = []
+    try:
+        node = rclpy.create_node("spacebot_test_subscriber", context=ctx)
+        node.create_subscription(msgs.Momentum, topic, received.append, 10, raw=True)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        deadline = time.monotonic() + 20.0
+        while len(received) < 3 and time.monotonic() < deadline and proc.poll() is None:
+            executor.spin_once(timeout_sec=0.1)
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert len(received) >= 3, f"nothing received in 20 s; publisher said:\n{log.read_text()}"
+
+    raw = received[-1]
+    msg = deserialize_message(raw, msgs.Momentum)
+    assert msg.header.frame_id == f"pid-{proc.pid}" != f"pid-{os.getpid()}"
+    expected = (259.0, -103.625, 1e-12, -7.0, 0.5, -0.25)
+    got = (msg.p_x, msg.p_y, msg.l_com, msg.l_origin, msg.com_x, msg.com_y)
+    assert got == expected
+    assert msg.t == pytest.approx(0.001 * msg.header.stamp.nanosec, abs=1e-15)
+    # The bytes the recorder would store read back identically with rosbags (spec section 8).
+    _assert_same(typestore.deserialize_cdr(raw, "spacebot_msgs/msg/Momentum"), msg)
+
+
+# ------------------------------------------------------------------ (c) rosbags from .msg text
+
+
+def test_msg_text_registers_in_rosbags_with_the_declared_fields(typestore: Any):
+    """Needs no ROS: only the .msg text that msg_schemas finds."""
+    defs = msg_schemas.msg_definitions()
+    assert sorted(defs) == sorted(f"spacebot_msgs/msg/{n}" for n in MSG_NAMES)
+    fresh = get_typestore(Stores.ROS2_JAZZY)
+    for name, text in defs.items():
+        types = get_types_from_msg(text, name)
+        assert name in types
+        fresh.register(types)
+    for short, want in FIELDS.items():
+        assert _field_names(fresh.types[f"spacebot_msgs/msg/{short}"]) == want, short
+        assert _field_names(typestore.types[f"spacebot_msgs/msg/{short}"]) == want, short
+
+
+def test_rclpy_cdr_bytes_read_identically_in_rosbags_and_back(msgs: ModuleType, typestore: Any):
+    """rclpy -> rosbags -> rclpy keeps every value: bags written either way read either way."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    for name, msg in _samples(msgs).items():
+        typename = f"spacebot_msgs/msg/{name}"
+        from_rclpy = typestore.deserialize_cdr(serialize_message(msg), typename)
+        _assert_same(from_rclpy, msg)
+        again = deserialize_message(bytes(typestore.serialize_cdr(from_rclpy, typename)), type(msg))
+        _assert_same(again, msg)
+
+
+def test_msg_definitions_fall_back_to_the_source_tree(monkeypatch: pytest.MonkeyPatch):
+    """Where nothing is installed the bag writer still gets our schemas (from msg_defs/msg)."""
+    monkeypatch.setenv("AMENT_PREFIX_PATH", "/nonexistent-prefix")
+    monkeypatch.setattr(msg_schemas.sys, "prefix", "/nonexistent-prefix")
+    assert msg_schemas.msg_dir() == msg_schemas.SOURCE_MSG_DIR
+    defs = msg_schemas.msg_definitions()
+    assert len(defs) == len(MSG_NAMES)
+    assert "float64 l_origin" in defs["spacebot_msgs/msg/Momentum"]
