@@ -8,83 +8,28 @@ file that passes here is accepted by every node and vice versa.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
-DOUBLE = "double"
-INTEGER = "integer"
-BOOL = "bool"
-STRING = "string"
-DOUBLE_ARRAY = "double_array"
-INTEGER_ARRAY = "integer_array"
-STRING_ARRAY = "string_array"
+from spacebot_ros.params.controller_schema import CONTROLLER_PARAMS
+from spacebot_ros.params.graph_schema import RECORDER_PARAMS
+from spacebot_ros.params.planner_schema import PLANNER_PARAMS
+from spacebot_ros.params.spec import (  # noqa: F401  (re-exported)
+    BOOL,
+    DOUBLE,
+    DOUBLE_ARRAY,
+    INTEGER,
+    INTEGER_ARRAY,
+    STRING,
+    STRING_ARRAY,
+    ParamSpec,
+    _b,
+    _d,
+    _da,
+    _i,
+    _s,
+)
 
 SHARED = "/**"
 """Parameters every node reads (the nominal robot, the initial state, the run)."""
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One typed, ranged, described parameter."""
-
-    type: str
-    default: Any
-    description: str
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False  # True: value must be > low (else >= low)
-    choices: tuple[str, ...] = ()
-    length: int | None = None  # fixed array length, if any
-    length_of: str | None = None  # array must be as long as this other (shared) array
-
-    def allowed(self) -> str:
-        """Human-readable statement of what values are allowed."""
-        kind = {
-            DOUBLE: "a floating-point number (write 1.0, not 1)",
-            INTEGER: "an integer",
-            BOOL: "true or false",
-            STRING: "a string",
-            DOUBLE_ARRAY: "a list of floating-point numbers",
-            INTEGER_ARRAY: "a list of integers",
-            STRING_ARRAY: "a list of strings",
-        }[self.type]
-        parts = [kind]
-        if self.choices:
-            parts.append("one of " + ", ".join(repr(c) for c in self.choices))
-        if self.low is not None or self.high is not None:
-            lo = "-inf" if self.low is None else f"{self.low:g}"
-            hi = "inf" if self.high is None else f"{self.high:g}"
-            parts.append(f"each in {'(' if self.low_open else '['}{lo}, {hi}]")
-        if self.length is not None:
-            parts.append(f"of length {self.length}")
-        if self.length_of is not None:
-            parts.append(f"as long as {self.length_of}")
-        return ", ".join(parts)
-
-
-def _d(default: float, desc: str, low: float | None = None, high: float | None = None,
-       low_open: bool = False) -> ParamSpec:
-    return ParamSpec(DOUBLE, default, desc, low, high, low_open)
-
-
-def _da(default: list[float], desc: str, low: float | None = None, high: float | None = None,
-        low_open: bool = False, length: int | None = None,
-        length_of: str | None = None) -> ParamSpec:
-    return ParamSpec(DOUBLE_ARRAY, default, desc, low, high, low_open, length=length,
-                     length_of=length_of)
-
-
-def _i(default: int, desc: str, low: int | None = None, high: int | None = None) -> ParamSpec:
-    return ParamSpec(INTEGER, default, desc, low, high)
-
-
-def _b(default: bool, desc: str) -> ParamSpec:
-    return ParamSpec(BOOL, default, desc)
-
-
-def _s(default: str, desc: str, choices: tuple[str, ...] = ()) -> ParamSpec:
-    return ParamSpec(STRING, default, desc, choices=choices)
-
 
 MASS_MAX = 1.0e6
 LINKS = "robot.links.mass"
@@ -164,25 +109,6 @@ PLANT_PARAMS: dict[str, ParamSpec] = {
     "noise.position_std": _d(0.0, "Std of angle/position noise (rad or m)", 0.0, 1.0),
     "noise.velocity_std": _d(0.0, "Std of rate noise (rad/s or m/s)", 0.0, 1.0),
     "noise.seed": _i(2, "Seed of the sensor-noise generator", 0, 2**31 - 1),
-}
-
-PLANNER_PARAMS: dict[str, ParamSpec] = {
-    "kind": _s("hold", "Reference source: hold keeps the initial joint angles",
-                       ("hold",)),
-}
-
-CONTROLLER_PARAMS: dict[str, ParamSpec] = {
-    "scheme": _s("pd", "Joint controller scheme", ("pd",)),
-    "pd.kp": _da([400.0] * 4, "PD stiffness per joint (N m/rad)", 0.0, 1e7, True,
-                            length_of=LINKS),
-    "pd.kd": _da([80.0] * 4, "PD damping per joint (N m s/rad)", 0.0, 1e6, True,
-                            length_of=LINKS),
-    "torque_limit": _da([200.0] * 4, "Joint torque saturation (N m)", 0.0, 1e6, True,
-                                   length_of=LINKS),
-}
-
-RECORDER_PARAMS: dict[str, ParamSpec] = {
-    "bag_root": _s("bags", "Directory under which run directories are created"),
 }
 
 SCHEMA: dict[str, dict[str, ParamSpec]] = {
