@@ -6,11 +6,15 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from spacebot_ros.core.adaptive import SCHEME_KINDS, AdaptiveController
 from spacebot_ros.core.baseline import HoldPlanner, PdController
 from spacebot_ros.core.interfaces import Controller, Planner
 
 PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {"hold": HoldPlanner}
-CONTROLLERS: dict[str, Callable[[Mapping[str, Any]], Controller]] = {"pd": PdController}
+CONTROLLERS: dict[str, Callable[[Mapping[str, Any]], Controller]] = {
+    "pd": PdController,
+    **{name: AdaptiveController for name in SCHEME_KINDS},
+}
 
 
 def make_planner(params: Mapping[str, Any]) -> Planner:

@@ -7,7 +7,7 @@ digital loop does) and integrates with classic RK4 over ``substeps`` substeps.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -169,19 +169,81 @@ class Plant:
         return Measurement(self.t, st.step, q[N_BASE:].copy(), v[N_BASE:].copy(),
                            q[:N_BASE].copy(), v[:N_BASE].copy(), st.last_tau.copy())
 
-    def step(self, tau: np.ndarray) -> Measurement:
-        """Advance one control step holding joint torque ``tau`` (N m); return the new reading."""
+    def _begin_step(self) -> np.ndarray:
+        """Capture if due; the joint disturbance held over this step."""
         st = self.state
         if self.capture_step is not None and not st.captured and st.step >= self.capture_step:
             self.capture()
+        return self.disturbance(self.t, st.v[N_BASE:])
+
+    def step_coupled(self, law: Callable[[float, np.ndarray, np.ndarray, np.ndarray],
+                                         tuple[np.ndarray, np.ndarray]],
+                     aux: np.ndarray) -> tuple[Measurement, np.ndarray]:
+        """Advance one step with the torque evaluated at every RK4 stage (continuous coupling).
+
+        ``law(s, theta, theta_dot, aux) -> (tau, aux_dot)``: s is the time into the step, aux
+        a controller state integrated alongside (the adaptive weights). Returns the new reading
+        (its effort is the torque at the step's start) and the integrated aux.
+        """
+        st = self.state
+        d = self._begin_step()
+        first: list[np.ndarray] = []
+
+        def joint_law(s, q, v, x):
+            tau, x_dot = law(s, q[N_BASE:], v[N_BASE:], x)
+            if not first:
+                first.append(np.array(tau, float))
+            return tau, x_dot
+
+        st.q, st.v, aux = rk4_coupled(self.model, st.q, st.v, aux, joint_law, d, self.dt,
+                                      self.substeps)
+        st.step += 1
+        st.last_tau = first[0]
+        st.last_disturbance = d
+        return self.measure(), aux
+
+    def step(self, tau: np.ndarray) -> Measurement:
+        """Advance one control step holding joint torque ``tau`` (N m); return the new reading."""
+        st = self.state
+        d = self._begin_step()
         tau = np.asarray(tau, float)
-        d = self.disturbance(self.t, st.v[N_BASE:])
         self._tau_full[N_BASE:] = tau - d
         st.q, st.v = rk4(self.model, st.q, st.v, self._tau_full, self.dt, self.substeps)
         st.step += 1
         st.last_tau = tau.copy()
         st.last_disturbance = d
         return self.measure()
+
+
+def rk4_coupled(model: RobotModel, q: np.ndarray, v: np.ndarray, aux: np.ndarray,
+                law: Callable[[float, np.ndarray, np.ndarray, np.ndarray],
+                              tuple[np.ndarray, np.ndarray]],
+                d: np.ndarray, dt: float, substeps: int = 1
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """RK4 of (q, v, aux) with the joint torque from ``law(s, q, v, aux) -> (tau, aux_dot)``
+    evaluated at every stage (s = time into the step); ``d`` is the held joint disturbance."""
+    h = dt / substeps
+    fd = model.forward_dynamics
+    gen = np.zeros(N_BASE + len(d))
+
+    def f(s: float, q_: np.ndarray, v_: np.ndarray, x_: np.ndarray):
+        tau, x_dot = law(s, q_, v_, x_)
+        gen[N_BASE:] = tau - d
+        return fd(q_, v_, gen), x_dot
+
+    for i in range(substeps):
+        s0 = i * h
+        a1, x1 = f(s0, q, v, aux)
+        q2, v2, w2 = q + 0.5 * h * v, v + 0.5 * h * a1, aux + 0.5 * h * x1
+        a2, x2 = f(s0 + 0.5 * h, q2, v2, w2)
+        q3, v3, w3 = q + 0.5 * h * v2, v + 0.5 * h * a2, aux + 0.5 * h * x2
+        a3, x3 = f(s0 + 0.5 * h, q3, v3, w3)
+        q4, v4, w4 = q + h * v3, v + h * a3, aux + h * x3
+        a4, x4 = f(s0 + h, q4, v4, w4)
+        q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        aux = aux + (h / 6.0) * (x1 + 2.0 * x2 + 2.0 * x3 + x4)
+    return q, v, aux
 
 
 def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,

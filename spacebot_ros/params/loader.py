@@ -289,6 +289,12 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
     if not lo < hi:
         problems.append(f"{src(SHARED, 'run.metrics_window')}: /**.run.metrics_window = "
                         f"{[lo, hi]!r}: start must be before end")
+    ctrl = values["controller"]
+    if ctrl["scheme"] == "s4_pso_elm" and ctrl["pso.window"] <= ctrl["adaptive.hidden_nodes"]:
+        problems.append(
+            f"{src('controller', 'pso.window')}: controller.pso.window = {ctrl['pso.window']!r}:"
+            f" must exceed adaptive.hidden_nodes ({ctrl['adaptive.hidden_nodes']}), or every "
+            "candidate fits the window exactly; allowed: an integer > hidden_nodes")
     plant = values["plant"]
     if plant["payload.mode"] == "capture" and plant["payload.capture_time"] >= shared[
             "run.duration"]:

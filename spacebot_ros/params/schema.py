@@ -66,6 +66,9 @@ SHARED_PARAMS: dict[str, ParamSpec] = {
     "run.duration": _d(40.0, "Simulated duration (s)", 0.0, 1e5, True),
     "run.mode": _s("lockstep", "Node-graph timing: lockstep (deterministic, /clock) or "
                    "realtime (1 ms wall timer, zero-order hold)", ("lockstep", "realtime")),
+    "run.coupling": _s("zoh", "In-process simulator coupling: zoh (the 1 kHz digital loop the "
+                       "node graph runs) or continuous (law and adaptive state evaluated at every "
+                       "integrator stage, the paper's setting)", ("zoh", "continuous")),
     "run.metrics_window": _da([5.0, 40.0], "Window [start, end] (s) of the paper's metrics",
                               0.0, 1e5, length=2),
     "run.name": _s("default", "Scenario name, used in the run id"),

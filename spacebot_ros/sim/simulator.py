@@ -60,6 +60,11 @@ class Simulator:
         self.dt = float(params.shared["run.dt"])
         self.steps = int(round(params.shared["run.duration"] / self.dt))
         self.encoders = encode.StepEncoders(self.names)
+        self.coupling = params.shared["run.coupling"]
+        self.continuous = self.coupling == "continuous"
+        if self.continuous and not hasattr(self.controller, "begin_step"):
+            raise ValueError(f"run.coupling = continuous needs a controller with begin_step/"
+                             f"stage/end_step; {type(self.controller).__name__} has none")
 
     def run(self, bag_root: str | Path | None = "bags", progress: Progress | None = None,
             progress_every: float = 1.0) -> SimResult:
@@ -78,13 +83,17 @@ class Simulator:
         try:
             for k in range(self.steps):
                 ref = self.planner.step(meas)
-                out = self.controller.step(meas, ref)
-                saturations += int(np.count_nonzero(out.saturated))
                 err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
                 omega_stats.add(meas.t, [math.degrees(meas.omega0)])
+                if self.continuous:
+                    out, new_meas = self._continuous_step(meas, ref)
+                else:
+                    out = self.controller.step(meas, ref)
+                    new_meas = None
+                saturations += int(np.count_nonzero(out.saturated))
                 if bag is not None:
                     self._record(bag, k * dt_ns, meas, ref, out.tau)
-                meas = self.plant.step(out.tau)
+                meas = new_meas if new_meas is not None else self.plant.step(out.tau)
                 if progress is not None and (now := time.perf_counter()) - last_report > \
                         progress_every:
                     last_report = now
@@ -115,12 +124,25 @@ class Simulator:
         return SimResult(bag.path if bag else None, self.steps, wall, self.steps * self.dt,
                          metrics, self.plant.state.q.copy(), self.plant.state.v.copy(), drift)
 
+    def _continuous_step(self, meas, ref):
+        """One step with the joint law and its adaptive state inside every RK4 stage."""
+        ctrl = self.controller
+        ctx = ctrl.begin_step(meas, ref)
+        shape = ctrl.beta.shape
+
+        def law(s, theta, theta_dot, aux):
+            tau, beta_dot = ctrl.stage(ctx, s, theta, theta_dot, aux.reshape(shape))
+            return tau, beta_dot.ravel()
+
+        new_meas, aux = self.plant.step_coupled(law, ctrl.beta.ravel().copy())
+        return ctrl.end_step(ctx, aux.reshape(shape)), new_meas
+
     def _open_bag(self, bag_root: str | Path) -> RunBag:
         path = new_run_dir(bag_root, self.params.shared["run.name"], "sim")
         bag = RunBag(path, encode.TYPESTORE)
         for spec in TOPICS.values():
             bag.add_topic(spec)
-        info = run_info_json(self.params, "sim", {"coupling": "zoh", "steps": self.steps})
+        info = run_info_json(self.params, "sim", {"coupling": self.coupling, "steps": self.steps})
         bag.set_run_info(run_summary_json(info))
         bag.write(TOPICS["run_info"].name, 0, encode.string(info))
         return bag
