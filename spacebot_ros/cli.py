@@ -120,7 +120,28 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-COMMANDS = {"sim": sim_main}
+def bag_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot bag repair DIR...``: recover run directories left by a killed writer."""
+    parser = argparse.ArgumentParser(prog="spacebot bag", description="Bag maintenance.")
+    sub = parser.add_subparsers(dest="action", required=True)
+    rep = sub.add_parser("repair", help="rebuild the MCAP summary and metadata.yaml of a run "
+                                        "whose writer was killed; keeps the damaged file")
+    rep.add_argument("dirs", nargs="+", metavar="DIR")
+    rep.add_argument("--force", action="store_true", help="repair even if it reads fine")
+    args = parser.parse_args(argv)
+    from spacebot_ros.bag.repair import RepairError, repair
+
+    status = 0
+    for path in args.dirs:
+        try:
+            print(repair(path, force=args.force).describe())
+        except RepairError as exc:
+            print(f"spacebot bag repair: {exc}", file=sys.stderr)
+            status = 1
+    return status
+
+
+COMMANDS = {"sim": sim_main, "bag": bag_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -128,7 +149,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
-              "  sim   run a scenario in the in-process simulator (spacebot sim --help)",
+              "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
+              "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)",
               file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
         return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
     return COMMANDS[argv[0]](argv[1:])
