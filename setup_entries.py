@@ -6,4 +6,5 @@
 CONSOLE = {
     "spacebot": "spacebot_ros.cli:spacebot_entry",
     "spacebot-sim": "spacebot_ros.cli:sim_entry",
+    "spacebot-analyze": "spacebot_ros.cli:analyze_entry",
 }

@@ -141,7 +141,14 @@ def bag_main(argv: Sequence[str] | None = None) -> int:
     return status
 
 
-COMMANDS = {"sim": sim_main, "bag": bag_main}
+def analyze_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot analyze BAG...``: the paper's tables and figures from recorded runs."""
+    from spacebot_ros.analysis.cli import main as analysis_main
+
+    return analysis_main(argv)
+
+
+COMMANDS = {"sim": sim_main, "analyze": analyze_main, "bag": bag_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -150,6 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
               "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
+              "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
               "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)",
               file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
         return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
@@ -162,6 +170,10 @@ def _entry(func) -> None:
 
 def sim_entry() -> None:
     _entry(sim_main)
+
+
+def analyze_entry() -> None:
+    _entry(analyze_main)
 
 
 def spacebot_entry() -> None:
