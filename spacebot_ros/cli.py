@@ -148,7 +148,15 @@ def analyze_main(argv: Sequence[str] | None = None) -> int:
     return analysis_main(argv)
 
 
-COMMANDS = {"sim": sim_main, "analyze": analyze_main, "bag": bag_main}
+def plan_compare_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot plan-compare``: the reactionless planners side by side (issue 3)."""
+    from spacebot_ros.compare.plan_compare import main as plan_main
+
+    return plan_main(argv)
+
+
+COMMANDS = {"sim": sim_main, "analyze": analyze_main, "plan-compare": plan_compare_main,
+            "bag": bag_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -158,6 +166,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
               "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
               "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
+              "  plan-compare  reactionless planners side by side (issue 3)\n"
               "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)",
               file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
         return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
@@ -174,6 +183,10 @@ def sim_entry() -> None:
 
 def analyze_entry() -> None:
     _entry(analyze_main)
+
+
+def plan_compare_entry() -> None:
+    _entry(plan_compare_main)
 
 
 def spacebot_entry() -> None:

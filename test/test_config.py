@@ -141,3 +141,11 @@ def test_simulator_refuses_a_bad_file_and_writes_nothing(tmp_path):
     assert str(bad) in proc.stderr and "plant.payload.mass" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not bags.exists()
+
+
+def test_a_window_longer_than_the_run_is_refused(tmp_path):
+    path = _write(tmp_path, {"/**": {"ros__parameters": {"run": {"duration": 0.1}}},
+                             "planner": {"ros__parameters": {"identifier": {
+                                 "kind": "sw_rls", "window": 5000}}}})
+    message = _refused(path)
+    assert "planner.identifier.window" in message and "longer than the run" in message

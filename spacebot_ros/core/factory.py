@@ -7,10 +7,16 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from spacebot_ros.core.adaptive import SCHEME_KINDS, AdaptiveController
+from spacebot_ros.core.arns import ArnsPlanner
 from spacebot_ros.core.baseline import HoldPlanner, PdController
 from spacebot_ros.core.interfaces import Controller, Planner
+from spacebot_ros.core.rns import RnsPlanner
 
-PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {"hold": HoldPlanner}
+PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {
+    "hold": HoldPlanner,
+    "rns_open_loop": RnsPlanner,
+    "arns": ArnsPlanner,
+}
 CONTROLLERS: dict[str, Callable[[Mapping[str, Any]], Controller]] = {
     "pd": PdController,
     **{name: AdaptiveController for name in SCHEME_KINDS},

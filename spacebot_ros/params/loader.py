@@ -289,6 +289,14 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
     if not lo < hi:
         problems.append(f"{src(SHARED, 'run.metrics_window')}: /**.run.metrics_window = "
                         f"{[lo, hi]!r}: start must be before end")
+    planner = values["planner"]
+    window_s = planner["identifier.window"] * shared["run.dt"]
+    if planner["identifier.kind"] == "sw_rls" and window_s > shared["run.duration"]:
+        problems.append(
+            f"{src('planner', 'identifier.window')}: planner.identifier.window = "
+            f"{planner['identifier.window']!r} samples ({window_s:g} s) is longer than the run; "
+            f"allowed: at most run.duration / run.dt = "
+            f"{int(shared['run.duration'] / shared['run.dt'])}")
     ctrl = values["controller"]
     if ctrl["scheme"] == "s4_pso_elm" and ctrl["pso.window"] <= ctrl["adaptive.hidden_nodes"]:
         problems.append(

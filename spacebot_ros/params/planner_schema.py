@@ -1,4 +1,8 @@
-"""Parameters of the planner node (its ``ros__parameters`` section)."""
+"""Parameters of the planner node (its ``ros__parameters`` section).
+
+The planner knows the nominal robot through the shared ``robot.*`` keys; the true payload is
+never a planner parameter (the labelled oracle of a comparison receives it in code).
+"""
 
 from __future__ import annotations
 
@@ -7,5 +11,113 @@ from spacebot_ros.params.spec import ParamSpec, _b, _d, _da, _i, _s  # noqa: F40
 LINKS = "robot.links.mass"
 
 PLANNER_PARAMS: dict[str, ParamSpec] = {
-    "kind": _s("hold", "Reference source: hold keeps the initial joint angles", ("hold",)),
+    "kind": _s(
+        "hold",
+        "Reference source: hold keeps the initial joint angles; rns_open_loop is "
+        "Eq. (13) on the nominal model with L0, P0 from the first measurement; arns is the "
+        "Eq. (19) feedback form with a-hat chosen by 'reading'",
+        ("hold", "rns_open_loop", "arns"),
+    ),
+    "reading": _s(
+        "nominal",
+        "arns: source of a-hat = H_omega_phi^T / H_omega. nominal: the "
+        "nominal model, no identification; theta: the paper's reading, identify "
+        "[c; a] from omega0 = c - a^T thetadot; payload: identify the payload's "
+        "(m, m c, J) with P0, L0 from momentum conservation and rebuild the model",
+        ("nominal", "theta", "payload"),
+    ),
+    "xi_dot": _da(
+        [1.0] * 4,
+        "Null-space joint-rate vector xi_dot of Eqs. (13)/(19) (rad/s), Table 2: (1, 1, 1, 1)",
+        -100.0,
+        100.0,
+        length_of=LINKS,
+    ),
+    "k_omega": _d(
+        1.0, "arns: gain on omega0 in Eq. (19)'s feedback form (1 = the paper)", 0.0, 1e3
+    ),
+    "identifier.kind": _s(
+        "sw_rls",
+        "Identifier for the theta and payload readings: rls, "
+        "forgetting (exponential forgetting factor), sw_rls (Eq. 18a/18b)",
+        ("rls", "forgetting", "sw_rls"),
+    ),
+    "identifier.window": _i(
+        200,
+        "sw_rls: window length u in control steps (the paper gives "
+        "none; see docs/method.md for the sensitivity)",
+        1,
+        10_000_000,
+    ),
+    "identifier.lambda": _d(
+        0.999, "forgetting: forgetting factor per control step, in (0, 1]", 0.0, 1.0, True
+    ),
+    "identifier.delta": _d(
+        1.2, "theta: PN(0) = delta * I, the prior's inverse weight (Table 2: 1.2)", 0.0, 1e12, True
+    ),
+    "payload.delta": _d(
+        1e6,
+        "payload: PN(0) = delta * I for the payload reading's unknowns "
+        "(kg, kg m, kg m^2, momenta in SI units); large = a weak prior, since the "
+        "nominal 'no payload' guess of P0, L0 is far off",
+        0.0,
+        1e12,
+        True,
+    ),
+    "identifier.pn_max": _d(
+        0.0, "forgetting: clamp on PN's eigenvalues against windup (0 = off)", 0.0, 1e300
+    ),
+    "theta.form": _s(
+        "absolute",
+        "theta: absolute identifies Theta = [c; a] itself (the paper); "
+        "correction identifies [c; a - a_nom(q)], the payload's correction to the "
+        "nominal a at the measured q, regularized toward zero correction",
+        ("absolute", "correction"),
+    ),
+    "theta.prior": _s(
+        "nominal",
+        "theta: prior mean of [c; a] (what it is regularized toward): "
+        "the nominal model's at the first sample, or zero",
+        ("nominal", "zero"),
+    ),
+    "identifier.warmup": _d(
+        0.05,
+        "theta, payload: seconds of data before the identified a-hat "
+        "replaces the nominal one in Eq. (19)",
+        0.0,
+        1e5,
+    ),
+    "pinv.threshold": _d(
+        0.05,
+        "Damped row pseudo-inverse (Eqs. 13/19): damping starts when "
+        "|H_omega_phi| (or |a-hat|) falls below this fraction of its nominal "
+        "value at theta(0); exact pseudo-inverse above",
+        0.0,
+        1.0,
+    ),
+    "pinv.max_damping": _d(
+        0.05,
+        "Damped pseudo-inverse: damping rho at |row| = 0, as a fraction "
+        "of the row's nominal norm at theta(0)",
+        0.0,
+        10.0,
+    ),
+    "pinv.nominal_ratio": _d(
+        0.3,
+        "theta, payload: an identified a-hat is also damped when "
+        "|a-hat| < this fraction of the nominal |a(q)| at the measured q "
+        "(threshold and damping both this fraction): it bounds the loop gain "
+        "when the poorly excited direction collapses (docs/method.md)",
+        0.0,
+        10.0,
+    ),
+    "qdd.mode": _s(
+        "filtered",
+        "qddot_d supplied with the reference. filtered: first-order "
+        "low-pass (qdd.tau) of the difference of qdot_d; omit: zero; raw: the "
+        "unfiltered difference, which under Eq. (19) contains the measured thetaddot "
+        "(positive acceleration feedback; ablation only)",
+        ("filtered", "omit", "raw"),
+    ),
+    "qdd.tau": _d(0.05, "qdd.mode filtered: low-pass time constant (s)", 0.0, 10.0),
 }

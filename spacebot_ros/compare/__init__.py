@@ -1,0 +1,1 @@
+"""Comparisons of planners and controllers on the same scenarios (``spacebot plan-compare``)."""

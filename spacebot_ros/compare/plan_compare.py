@@ -1,0 +1,669 @@
+"""``spacebot plan-compare``: the reactionless planners side by side on both scenarios (issue 3).
+
+Cases (spec section 4): the arm held still; open-loop RNS (Eq. 13) on the nominal model and on
+the true model (the ORACLE, handed the plant's payload in code, for comparison only); the
+Eq. (19) feedback form on the nominal model; Eq. (19) with the paper's ``theta`` reading and with
+the ``payload`` reading, each with RLS, forgetting RLS and SW-RLS. Scenarios: ``paper`` (the
+parameter files as given: Table 1/2, payload attached) and ``capture`` (the same files plus
+``config/scenario_capture.yaml``: the payload merged at its capture time).
+
+Every case runs in the in-process simulator with the computed-torque stand-in controller of
+``core.tracking`` (the paper's controllers are the next issue), writes a bag (with the planner's
+IdentifierState per step for Fig. 7 unless the simulator records it already) and enters one row
+of the table, printed and written as JSON. Cases run in a process pool of at most 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import struct
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.params import ConfigError, Params
+from spacebot_ros.params.schema import SHARED
+from spacebot_ros.paths import config_dir
+
+PROG = "spacebot plan-compare"
+MAX_JOBS = 2
+CAPTURE_FILE = "scenario_capture.yaml"
+SCENARIOS = ("paper", "capture")
+
+# Tables 5 and 6 of the paper (5-40 s), deg/s: mean and "mean square" of omega0 per scheme.
+PAPER_TABLE5_MEAN = {"RBF": -0.217, "ELM": -0.191, "robust ELM": -0.187, "proposed": -0.172}
+PAPER_TABLE6_MS = {"RBF": 0.402, "ELM": 0.381, "robust ELM": 0.392, "proposed": 0.378}
+
+# The stand-in controller's gains: computed torque with the paper's K = 250 (the 1 kHz preset of
+# spec section 5) and Lambda = 2 written as a PD, kd = K + Lambda, kp = K Lambda.
+CT_KP = 500.0
+CT_KD = 252.0
+DEFAULT_TORQUE_LIMIT = 1000.0
+
+
+@dataclass(frozen=True)
+class Case:
+    """One row of the comparison: planner-section overrides, and whether it is the oracle."""
+
+    name: str
+    label: str
+    planner: dict[str, Any] = field(default_factory=dict)
+    oracle: bool = False
+
+
+CASES: tuple[Case, ...] = (
+    Case("hold", "arm held still", {"kind": "hold"}),
+    Case("rns_nominal", "open-loop RNS Eq.(13), nominal model", {"kind": "rns_open_loop"}),
+    Case(
+        "rns_oracle",
+        "open-loop RNS Eq.(13), TRUE model [ORACLE]",
+        {"kind": "rns_open_loop"},
+        oracle=True,
+    ),
+    Case(
+        "eq19_nominal",
+        "Eq.(19), nominal a (no identification)",
+        {"kind": "arns", "reading": "nominal"},
+    ),
+    *(
+        Case(
+            f"theta_{k}",
+            f"Eq.(19) + theta reading, {lbl}",
+            {"kind": "arns", "reading": "theta", "identifier.kind": k},
+        )
+        for k, lbl in (("rls", "RLS"), ("forgetting", "forgetting RLS"), ("sw_rls", "SW-RLS"))
+    ),
+    *(
+        Case(
+            f"payload_{k}",
+            f"Eq.(19) + payload reading, {lbl}",
+            {"kind": "arns", "reading": "payload", "identifier.kind": k},
+        )
+        for k, lbl in (("rls", "RLS"), ("forgetting", "forgetting RLS"), ("sw_rls", "SW-RLS"))
+    ),
+)
+CASE_BY_NAME = {c.name: c for c in CASES}
+
+
+# --------------------------------------------------------------------------- one run
+def build_planner(params: Params, oracle: bool) -> Any:
+    """The planner of a case; only the oracle is handed the plant's payload (and capture time)."""
+    from spacebot_ros.core.factory import make_planner
+    from spacebot_ros.core.model import PayloadParams
+    from spacebot_ros.core.rns import RnsPlanner
+
+    node = params.node("planner")
+    if not oracle:
+        return make_planner(node)
+    plant = params.node("plant")
+    capture = plant["payload.capture_time"] if plant["payload.mode"] == "capture" else None
+    return RnsPlanner(node, PayloadParams.from_params(plant), capture_time=capture)
+
+
+def build_controller(params: Params, kp: float = CT_KP, kd: float = CT_KD) -> Any:
+    from spacebot_ros.core.tracking import ComputedTorqueController
+
+    return ComputedTorqueController(params.node("controller"), kp=kp, kd=kd)
+
+
+def run_case(job: dict[str, Any]) -> dict[str, Any]:
+    """Worker: run one (scenario, case) and return its table row (picklable)."""
+    params: Params = job["params"]
+    planner = build_planner(params, job["oracle"])
+    controller = build_controller(params, job["kp"], job["kd"])
+    sim = recording_simulator(params, planner, controller, job["diag_every"])
+    result = sim.run(job["bag_root"])
+    m = result.metrics
+    om = m["omega0_deg_s"]
+    return {
+        "scenario": job["scenario"],
+        "case": job["case"],
+        "label": job["label"],
+        "planner": getattr(planner, "label", type(planner).__name__),
+        "window_s": m["window_s"],
+        "omega0_mean_abs_deg_s": om["mean_abs"][0],
+        "omega0_rms_deg_s": om["rms"][0],
+        "omega0_mean_deg_s": om["mean"][0],
+        "omega0_max_abs_deg_s": om["max_abs"][0],
+        "alpha_drift_deg": m["alpha_drift_deg"],
+        "tracking_rms_deg": m["tracking_error_deg"]["rms"],
+        "saturated_joint_steps": m["saturated_joint_steps"],
+        "momentum_drift": result.momentum_drift,
+        "bag": None if result.bag is None else str(result.bag),
+        "wall_time_s": result.wall_time,
+    }
+
+
+# --------------------------------------------------------------------------- Fig. 7 recording
+IDENTIFIER_TOPIC = "/spacebot/identifier_state"
+IDENTIFIER_TYPE = "spacebot_msgs/msg/IdentifierState"
+
+
+class IdentifierStateEncoder:
+    """Fast CDR of spacebot_msgs/IdentifierState for a fixed layout (per run), ~2 us a message.
+
+    rosbags serializes one in ~120 us, too slow for 1 kHz; as ``bag.encode.TemplateEncoder``
+    does for the standard topics, serialize once with sentinels and patch the float64 fields,
+    the stamp and n_samples (a uint64) at their offsets.
+    """
+
+    _N_SENTINEL = 0x0123456789ABCDEF
+
+    def __init__(
+        self, kind: str, reading: str, n_theta: int, rows: int, cols: int, n_eps1: int, n_eps2: int
+    ) -> None:
+        from spacebot_ros.bag import encode
+
+        self.sizes = (n_theta, n_eps1, n_eps2)
+        store = encode.TYPESTORE
+        msg_cls = store.types[IDENTIFIER_TYPE]
+
+        def build(sec: int, nsec: int, v: np.ndarray) -> bytes:
+            a, b = n_theta, n_theta + n_eps1
+            msg = msg_cls(
+                header=encode.header(sec * 1_000_000_000 + nsec),
+                kind=kind,
+                reading=reading,
+                theta_hat=np.asarray(v[:a]),
+                rows=rows,
+                cols=cols,
+                eps1=np.asarray(v[a:b]),
+                eps2=np.asarray(v[b:-1]),
+                trace_pn=float(v[-1]),
+                n_samples=self._N_SENTINEL,
+            )
+            return store.serialize_cdr(msg, IDENTIFIER_TYPE)
+
+        self.template = encode.TemplateEncoder(build, n_theta + n_eps1 + n_eps2 + 1)
+        self.n_at = self.template.template.find(struct.pack("<Q", self._N_SENTINEL))
+        if self.n_at < 0:
+            raise ValueError("n_samples sentinel not found in the IdentifierState template")
+
+    def __call__(self, t_ns: int, diag: dict[str, Any]) -> bytes:
+        values = np.concatenate(
+            (
+                np.ravel(diag["theta_hat"]),
+                np.ravel(diag["eps1"]),
+                np.ravel(diag["eps2"]),
+                [float(diag["trace_pn"])],
+            )
+        )
+        buf = bytearray(self.template(t_ns, values))
+        struct.pack_into("<Q", buf, self.n_at, int(diag["n_samples"]))
+        return bytes(buf)
+
+
+def layout_key(diag: dict[str, Any]) -> tuple[Any, ...]:
+    return (
+        diag["kind"],
+        diag["reading"],
+        int(np.size(diag["theta_hat"])),
+        int(diag["rows"]),
+        int(diag["cols"]),
+        len(diag["eps1"]),
+        len(diag["eps2"]),
+    )
+
+
+def recording_simulator(params: Params, planner: Any, controller: Any, diag_every: int) -> Any:
+    """A Simulator that also records the planner's ``diagnostics()`` as IdentifierState.
+
+    Until the simulator records planner internals itself (then this adds nothing): it is the
+    in-process counterpart of what the planner node will publish.
+    """
+    from spacebot_ros import msg_schemas
+    from spacebot_ros.bag import encode, topics
+    from spacebot_ros.sim.simulator import Simulator
+
+    already = any(spec.msgtype == IDENTIFIER_TYPE for spec in topics.TOPICS.values())
+    spec = getattr(topics, "GRAPH_TOPICS", {}).get("identifier_state") or topics.TopicSpec(
+        IDENTIFIER_TOPIC, IDENTIFIER_TYPE
+    )
+    if already or diag_every <= 0 or not hasattr(planner, "diagnostics"):
+        return Simulator(params, planner, controller)
+    if IDENTIFIER_TYPE not in encode.TYPESTORE.types:
+        msg_schemas.register_types(encode.TYPESTORE)
+
+    class _Recording(Simulator):
+        def _open_bag(self, bag_root: str | Path):  # noqa: ANN202 - base class signature
+            bag = super()._open_bag(bag_root)
+            bag.add_topic(spec)
+            self._id_encoders: dict[tuple[Any, ...], IdentifierStateEncoder] = {}
+            self._id_count = 0
+            return bag
+
+        def _record(self, bag, t_ns, meas, ref, tau) -> None:  # noqa: ANN001
+            super()._record(bag, t_ns, meas, ref, tau)
+            self._id_count += 1
+            if (self._id_count - 1) % diag_every:
+                return
+            diag = self.planner.diagnostics()
+            key = layout_key(diag)
+            enc = self._id_encoders.get(key)
+            if enc is None:
+                enc = self._id_encoders[key] = IdentifierStateEncoder(*key)
+            bag.write(spec.name, t_ns, enc(t_ns, diag))
+
+    return _Recording(params, planner, controller)
+
+
+# --------------------------------------------------------------------------- parameters
+def scenario_params(args: argparse.Namespace, scenario: str) -> Params:
+    """The validated parameters of a scenario: the files given (+ the capture file)."""
+    from spacebot_ros.cli import params_from_args
+    from spacebot_ros.paths import default_params_file
+
+    ns = copy.copy(args)
+    files = list(args.params or [str(default_params_file())])
+    if scenario == "capture":
+        files.append(
+            str(
+                Path(args.capture_file)
+                if args.capture_file
+                else capture_file(Path(files[0]).parent)
+            )
+        )
+    ns.params = files
+    return params_from_args(ns)
+
+
+def capture_file(first_dir: Path) -> Path:
+    """The capture override file: beside the first parameter file, else the package's config."""
+    candidates = [
+        first_dir / CAPTURE_FILE,
+        config_dir() / CAPTURE_FILE,
+        Path(__file__).resolve().parents[2] / "config" / CAPTURE_FILE,
+    ]
+    return next((c for c in candidates if c.is_file()), candidates[0])
+
+
+def case_overrides(
+    scenario: str,
+    case: Case,
+    extra_planner: dict[str, Any],
+    torque_limit: float | None,
+    n_joints: int,
+) -> dict[str, dict[str, Any]]:
+    over: dict[str, dict[str, Any]] = {
+        "planner": {
+            **case.planner,
+            **(extra_planner if case.planner.get("kind") == "arns" else {}),
+        },
+        SHARED: {"run.name": f"plan-compare-{scenario}-{case.name}"},
+    }
+    if torque_limit is not None:
+        over["controller"] = {"torque_limit": [float(torque_limit)] * n_joints}
+    return over
+
+
+# --------------------------------------------------------------------------- the table
+def _f(x: float, width: int = 9, digits: int = 4) -> str:
+    return f"{x:{width}.{digits}f}" if math.isfinite(x) else f"{'nan':>{width}}"
+
+
+def format_table(rows: list[dict[str, Any]], scenarios: Sequence[str]) -> str:
+    """Cases down, scenarios across: mean |omega0|, RMS omega0 (deg/s), final attitude drift."""
+    by = {(r["scenario"], r["case"]): r for r in rows}
+    names = [c.name for c in CASES if any((s, c.name) in by for s in scenarios)]
+    head1 = f"{'case':44s}"
+    head2 = f"{'':44s}"
+    for s in scenarios:
+        win = next((by[(s, n)]["window_s"] for n in names if (s, n) in by), [math.nan] * 2)
+        head1 += f" | {s + f' ({win[0]:g}-{win[1]:g} s)':^32s}"
+        head2 += f" | {'mean|w0|':>9s} {'rms w0':>9s} {'drift':>11s}"
+    lines = [head1, head2 + "", "-" * len(head2)]
+    for n in names:
+        line = f"{CASE_BY_NAME[n].label:44s}"
+        for s in scenarios:
+            r = by.get((s, n))
+            if r is None:
+                line += f" | {'':32s}"
+            else:
+                line += (
+                    f" | {_f(r['omega0_mean_abs_deg_s'])} {_f(r['omega0_rms_deg_s'])}"
+                    f" {_f(r['alpha_drift_deg'], 10, 3)}°"
+                )
+        lines.append(line)
+    lines.append("-" * len(head2))
+    lines.append(
+        "units: deg/s for omega0 (mean |.| and root-mean-square), deg for the base "
+        "attitude drift alpha(end) - alpha(0)"
+    )
+    lines.append(
+        "paper Table 5 mean omega0 (deg/s): "
+        + ", ".join(f"{k} {v:+.3f}" for k, v in PAPER_TABLE5_MEAN.items())
+    )
+    lines.append(
+        "paper Table 6 mean-square omega0 (deg/s): "
+        + ", ".join(f"{k} {v:.3f}" for k, v in PAPER_TABLE6_MS.items())
+    )
+    return "\n".join(lines)
+
+
+def format_details(rows: list[dict[str, Any]]) -> str:
+    """Per run: saturation, worst joint tracking RMS, momentum drift, wall time, bag."""
+    out = [
+        f"{'scenario':8s} {'case':20s} {'sat.steps':>9s} {'max e rms':>9s} "
+        f"{'dL/L':>8s} {'wall s':>6s}  bag"
+    ]
+    for r in rows:
+        out.append(
+            f"{r['scenario']:8s} {r['case']:20s} {r['saturated_joint_steps']:9d} "
+            f"{max(r['tracking_rms_deg']):8.3f}° {r['momentum_drift']['angular_cm']:8.1e} "
+            f"{r['wall_time_s']:6.1f}  {r['bag'] or '-'}"
+        )
+    return "\n".join(out)
+
+
+# --------------------------------------------------------------------------- identifiability
+def identifiability(
+    params: Params,
+    window: int | None = None,
+    torque_limit: float | None = DEFAULT_TORQUE_LIMIT,
+    times: Sequence[float] = (2.0, 5.0, 10.0, 20.0, 30.0, 40.0),
+) -> list[dict[str, Any]]:
+    """Why Theta = [c; a] of ``omega0 = c - a^T thetadot`` is poorly identifiable in closed loop.
+
+    Runs the paper scenario with Eq. (19) + theta reading + SW-RLS, and feeds the same samples
+    to shadow RLS and forgetting identifiers (not in the loop). At ``times`` it reports the
+    spectrum of the SW-RLS window's data information matrix sum(psi psi^T), the angle between
+    its weakest direction and the true Theta (from the true model: analysis only), the relative
+    error of Theta-hat, the window's residual RMS against the RMS of omega0 itself (Theta-hat
+    fits the data), and |a-hat| / |a| of each identifier.
+    """
+    from spacebot_ros.core.arns import ArnsPlanner, ThetaIdentifier, identifier_options
+    from spacebot_ros.core.model import PayloadParams, RobotParams
+    from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia
+    from spacebot_ros.core.plant import Plant
+    from spacebot_ros.core.rns import measured_q
+
+    over: dict[str, Any] = {"kind": "arns", "reading": "theta", "identifier.kind": "sw_rls"}
+    if window is not None:
+        over["identifier.window"] = window
+    sections: dict[str, dict[str, Any]] = {"planner": over}
+    if torque_limit is not None:
+        n = len(params.shared["robot.links.mass"])
+        sections["controller"] = {"torque_limit": [float(torque_limit)] * n}
+    params = params.with_overrides(sections)
+    node = params.node("planner")
+    plant = Plant(params.node("plant"))
+    planner = ArnsPlanner(node)
+    controller = build_controller(params)
+    robot = RobotParams.from_params(params.shared)
+    mmap = MomentumMap(robot)
+    truth = PayloadInertia.from_payload_params(
+        robot, PayloadParams.from_params(params.node("plant"))
+    )
+    opts = identifier_options(node)
+    shadows: dict[str, ThetaIdentifier] = {}
+    dt = float(params.shared["run.dt"])
+    marks = {int(round(t / dt)) - 1 for t in times}
+    steps = int(round(min(max(times), params.shared["run.duration"]) / dt))
+    meas = plant.measure()
+    out: list[dict[str, Any]] = []
+    for k in range(steps):
+        ref = planner.step(meas)
+        if not shadows:
+            prior = planner.theta_id.ident.theta0[:, 0]
+            shadows = {
+                kind: ThetaIdentifier(kind, robot.n_joints, prior, **opts)
+                for kind in ("rls", "forgetting")
+            }
+        for sh in shadows.values():
+            sh.update(meas.theta_dot, meas.omega0)
+        if k in marks:
+            a_true = mmap.rows(measured_q(meas), truth).a
+            theta_true = np.r_[meas.omega0 + float(a_true @ meas.theta_dot), a_true]
+            st = planner.theta_id.ident.state()
+            psi_w, phi_w = st["buf_psi"][: st["n_window"]], st["buf_phi"][: st["n_window"]]
+            w, vecs = np.linalg.eigh(psi_w.T @ psi_w)
+            est = planner.theta_id.estimate
+            resid = phi_w[:, 0] - psi_w @ est
+            a_norm = float(np.linalg.norm(a_true))
+            out.append(
+                {
+                    "t": meas.t,
+                    "info_eigenvalues": w.tolist(),
+                    "cos_weakest_true": float(
+                        abs(vecs[:, 0] @ theta_true) / np.linalg.norm(theta_true)
+                    ),
+                    "theta_rel_error": float(
+                        np.linalg.norm(est - theta_true) / np.linalg.norm(theta_true)
+                    ),
+                    "a_rel_error": float(np.linalg.norm(est[1:] - a_true) / a_norm),
+                    "fit_rms": float(np.sqrt(np.mean(resid**2))),
+                    "omega0_rms": float(np.sqrt(np.mean(phi_w[:, 0] ** 2))),
+                    "a_ratio": {
+                        "sw_rls": float(np.linalg.norm(est[1:]) / a_norm),
+                        **{
+                            kind: float(np.linalg.norm(sh.estimate[1:]) / a_norm)
+                            for kind, sh in shadows.items()
+                        },
+                    },
+                }
+            )
+        meas = plant.step(controller.step(meas, ref).tau)
+    return out
+
+
+def format_identifiability(rows: list[dict[str, Any]]) -> str:
+    """The identifiability report as a table."""
+    lines = [
+        "theta reading, SW-RLS in the loop (shadow RLS / forgetting fed the same samples)",
+        f"{'t s':>5s} | {'eig of window sum(psi psi^T), ascending':44s} | {'cos':>5s} | "
+        f"{'dTh/Th':>7s} {'da/a':>6s} | {'fit rms':>8s} {'w0 rms':>8s} | "
+        f"{'|a^|/|a|: sw':>12s} {'rls':>6s} {'fgt':>6s}",
+    ]
+    for r in rows:
+        eig = " ".join(f"{x:8.1e}" for x in r["info_eigenvalues"])
+        ar = r["a_ratio"]
+        lines.append(
+            f"{r['t']:5.1f} | {eig:44s} | {r['cos_weakest_true']:5.3f} | "
+            f"{r['theta_rel_error']:7.2f} {r['a_rel_error']:6.2f} | "
+            f"{r['fit_rms']:8.1e} {r['omega0_rms']:8.1e} | {ar['sw_rls']:12.2f} "
+            f"{ar['rls']:6.2f} {ar['forgetting']:6.2f}"
+        )
+    lines.append(
+        "cos: |cos| of the angle between the weakest eigenvector and the true "
+        "Theta = [c; a]; rms in rad/s"
+    )
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    from spacebot_ros.cli import add_params_arguments
+
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Run the reactionless planners (hold, open-loop RNS nominal/oracle, Eq. 19 "
+        "with the nominal, theta and payload readings and each identifier) on the "
+        "paper and capture scenarios; print mean |omega0|, RMS omega0 and the base "
+        "attitude drift side by side; write a bag per case and a JSON table.",
+    )
+    add_params_arguments(parser)
+    parser.add_argument("--scenario", choices=(*SCENARIOS, "both"), default="both")
+    parser.add_argument(
+        "--capture-file",
+        metavar="FILE",
+        help=f"override file of the capture scenario (default: config/{CAPTURE_FILE})",
+    )
+    parser.add_argument(
+        "--cases", metavar="NAME,...", help="comma-separated subset of: " + ", ".join(CASE_BY_NAME)
+    )
+    parser.add_argument(
+        "--bag-root", default="bags/plan-compare", help="where the run directories are created"
+    )
+    parser.add_argument("--no-bag", action="store_true", help="record nothing")
+    parser.add_argument(
+        "--json",
+        metavar="FILE",
+        default=None,
+        help="table as JSON (default: <bag-root>/plan_compare.json)",
+    )
+    parser.add_argument(
+        "--jobs", "-j", type=int, default=MAX_JOBS, help=f"parallel runs (at most {MAX_JOBS})"
+    )
+    parser.add_argument(
+        "--torque-limit",
+        type=float,
+        default=DEFAULT_TORQUE_LIMIT,
+        help="joint torque limit (N m) of the stand-in controller for every case",
+    )
+    parser.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help="SW-RLS window u (control steps) for the identified cases",
+    )
+    parser.add_argument(
+        "--lam",
+        type=float,
+        default=None,
+        help="forgetting factor per step for the forgetting cases",
+    )
+    parser.add_argument("--k-omega", type=float, default=None, help="Eq. (19) gain k_omega")
+    parser.add_argument(
+        "--diag-every", type=int, default=1, help="record IdentifierState every N steps (0: never)"
+    )
+    parser.add_argument("--quiet", "-q", action="store_true", help="no per-run progress lines")
+    parser.add_argument(
+        "--identifiability",
+        action="store_true",
+        help="instead of the table: run the paper scenario with the theta "
+        "reading (SW-RLS) and report the window information matrix's "
+        "spectrum, how wrong Theta-hat is and how well it fits",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot plan-compare``: run, print the table, write bags and JSON. 0 ok, 2 bad input."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not 1 <= args.jobs <= MAX_JOBS:
+        print(f"{PROG}: --jobs must be 1..{MAX_JOBS}", file=sys.stderr)
+        return 2
+    names = list(CASE_BY_NAME) if not args.cases else [s.strip() for s in args.cases.split(",")]
+    unknown = [n for n in names if n not in CASE_BY_NAME]
+    if unknown:
+        print(
+            f"{PROG}: unknown case(s) {unknown}; allowed: {', '.join(CASE_BY_NAME)}",
+            file=sys.stderr,
+        )
+        return 2
+    if args.identifiability:
+        try:
+            params = scenario_params(args, "paper")
+        except ConfigError as exc:
+            print(f"{PROG}: {exc}", file=sys.stderr)
+            return 2
+        print(format_identifiability(identifiability(params, args.window, args.torque_limit)))
+        return 0
+    scenarios = list(SCENARIOS) if args.scenario == "both" else [args.scenario]
+    extra: dict[str, Any] = {}
+    if args.window is not None:
+        extra["identifier.window"] = args.window
+    if args.lam is not None:
+        extra["identifier.lambda"] = args.lam
+    if args.k_omega is not None:
+        extra["k_omega"] = args.k_omega
+    bag_root = None if args.no_bag else args.bag_root
+    jobs: list[dict[str, Any]] = []
+    try:
+        for scenario in scenarios:
+            base = scenario_params(args, scenario)
+            n = len(base.shared["robot.links.mass"])
+            for name in names:
+                case = CASE_BY_NAME[name]
+                params = base.with_overrides(
+                    case_overrides(scenario, case, extra, args.torque_limit, n)
+                )
+                jobs.append(
+                    {
+                        "params": params,
+                        "scenario": scenario,
+                        "case": name,
+                        "label": case.label,
+                        "oracle": case.oracle,
+                        "bag_root": bag_root,
+                        "kp": CT_KP,
+                        "kd": CT_KD,
+                        "diag_every": args.diag_every,
+                    }
+                )
+    except ConfigError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    rows = run_all(jobs, args.jobs, quiet=args.quiet)
+    print(format_table(rows, scenarios))
+    print()
+    print(format_details(rows))
+    out = (
+        Path(args.json)
+        if args.json
+        else (Path(args.bag_root) / "plan_compare.json" if bag_root else None)
+    )
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(
+            json.dumps(
+                {
+                    "controller": {
+                        "kind": "computed_torque_nominal",
+                        "kp": CT_KP,
+                        "kd": CT_KD,
+                        "torque_limit": args.torque_limit,
+                    },
+                    "paper_table5_mean_deg_s": PAPER_TABLE5_MEAN,
+                    "paper_table6_mean_square_deg_s": PAPER_TABLE6_MS,
+                    "rows": rows,
+                    "wall_time_s": time.perf_counter() - start,
+                },
+                indent=2,
+            )
+        )
+        print(f"\ntable written to {out}")
+    return 0
+
+
+def run_all(jobs: list[dict[str, Any]], n_jobs: int, quiet: bool = False) -> list[dict[str, Any]]:
+    """Run the jobs in a process pool of ``n_jobs`` (<= 2); rows in job order."""
+    n_jobs = max(1, min(n_jobs, MAX_JOBS))
+    if n_jobs == 1:
+        rows = []
+        for job in jobs:
+            rows.append(run_case(job))
+            _progress(rows[-1], quiet)
+        return rows
+    with ProcessPoolExecutor(max_workers=n_jobs) as pool:
+        futures = [pool.submit(run_case, job) for job in jobs]
+        rows = []
+        for fut in futures:
+            rows.append(fut.result())
+            _progress(rows[-1], quiet)
+    return rows
+
+
+def _progress(row: dict[str, Any], quiet: bool) -> None:
+    if not quiet:
+        print(
+            f"  {row['scenario']:8s} {row['case']:20s} mean|w0| "
+            f"{row['omega0_mean_abs_deg_s']:9.4f} deg/s  ({row['wall_time_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    sys.exit(main())

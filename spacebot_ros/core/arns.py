@@ -1,0 +1,247 @@
+"""Adaptive reactionless planner (ARNS, paper section 3.1) in the Eq. (19) feedback form.
+
+``qdot_d = thetadot + k_omega a^+ omega0 + (I - a^+ a^T)(xi_dot - thetadot)`` (spec section 4;
+``rns.feedback_rates``), with a = H_omega_phi^T / H_omega from ``omega0 = c - a^T thetadot``
+(angular momentum about the system CoM is conserved in the plane, c = L_cm / H_omega). The
+source of the estimate a-hat is the parameter ``reading``:
+
+* ``nominal`` - the nominal model's a at the measured q; no identification (ablation);
+* ``theta`` - the paper's reading: an identifier (RLS / forgetting / SW-RLS Eq. 18) on the
+  measured regression ``omega0 = [1, -thetadot] . [c; a]`` (Eq. 17 with Psi = [1, -thetadot],
+  Phi = omega0, Theta = [c; a]), regularized toward the nominal (c, a) by the identifier's
+  prior PN(0) = delta I; Theta-hat, eps1, eps2 are reported for Fig. 7;
+* ``payload`` - the physically grounded reading: identify the payload's inertial parameters
+  with P0, L0 from momentum conservation (``payload_id``), rebuild the momentum map from them
+  (``momentum_map``) and take a from it.
+
+The planner integrates q_d and supplies a filtered qddot_d (``rns.ReferenceIntegrator``). Its
+whole state is explicit (``state``/``load_state``) so that the planner node and the in-process
+simulator step it alike; ``diagnostics`` returns the fields of spacebot_msgs/IdentifierState.
+Only the nominal model is known here: the true payload never reaches this class.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.core.identifiers import Identifier
+from spacebot_ros.core.interfaces import Reference
+from spacebot_ros.core.model import RobotParams
+from spacebot_ros.core.momentum_map import MomentumMap
+from spacebot_ros.core.payload_id import PayloadIdentifier, identifier_for_rows
+from spacebot_ros.core.plant import Measurement
+from spacebot_ros.core.rns import (
+    PinvSettings,
+    ReferenceIntegrator,
+    feedback_rates,
+    measured_q,
+    measured_v,
+)
+
+READINGS = ("nominal", "theta", "payload")
+MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
+
+
+def identifier_options(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Window (steps), forgetting factor (per step), delta and PN clamp from the parameters."""
+    pn_max = float(params["identifier.pn_max"])
+    return {
+        "window": int(params["identifier.window"]),
+        "lam": float(params["identifier.lambda"]),
+        "delta": float(params["identifier.delta"]),
+        "pn_max": pn_max if pn_max > 0 else None,
+    }
+
+
+class ThetaIdentifier:
+    """The paper's reading: identify Theta = [c; a] from omega0 = c - a^T thetadot (Eq. 17).
+
+    One regressor row per control step, Psi = [1, -thetadot], Phi = omega0. Theta varies with
+    theta (a = H_omega_phi^T / H_omega), which is what the window of SW-RLS is meant to track.
+    """
+
+    def __init__(self, kind: str, n_joints: int, theta0: np.ndarray, **opts: Any) -> None:
+        self.kind = kind
+        self.ident: Identifier = identifier_for_rows(kind, n_joints + 1, 1, theta0=theta0, **opts)
+
+    def update(self, theta_dot: np.ndarray, omega0: float) -> np.ndarray:
+        """Absorb one sample; return Theta-hat = [c, a_1..a_n]."""
+        psi = np.empty(len(theta_dot) + 1)
+        psi[0] = 1.0
+        np.negative(theta_dot, out=psi[1:])
+        return self.ident.update(psi, (omega0,))[:, 0]
+
+    @property
+    def estimate(self) -> np.ndarray:
+        return self.ident.estimate[:, 0]
+
+
+class ArnsPlanner:
+    """Eq. (19) feedback planner; ``reading`` and ``identifier.kind`` select where a-hat comes from.
+
+    ``params`` is the planner node's view (shared keys, for the nominal robot and the initial
+    state, plus the planner section).
+    """
+
+    def __init__(self, params: Mapping[str, Any]) -> None:
+        self.reading = params["reading"]
+        if self.reading not in READINGS:
+            raise ValueError(f"reading {self.reading!r}; allowed: {', '.join(READINGS)}")
+        self.identifier_kind = params["identifier.kind"]
+        self.robot = RobotParams.from_params(params)
+        self.n = self.robot.n_joints
+        self.dt = float(params["run.dt"])
+        self.mmap = MomentumMap(self.robot)
+        self.xi_dot = np.asarray(params["xi_dot"], float)
+        self.k_omega = float(params["k_omega"])
+        self.theta_prior = params["theta.prior"]
+        self.theta_form = params["theta.form"]
+        self.nominal_ratio = float(params["pinv.nominal_ratio"])
+        self.warmup_steps = int(round(float(params["identifier.warmup"]) / self.dt))
+        self.opts = identifier_options(params)
+        q0 = np.r_[
+            params["initial.base_position"], params["initial.alpha"], params["initial.theta"]
+        ].astype(float)
+        self.pinv = PinvSettings.relative(params, float(np.linalg.norm(self.mmap.rows(q0).a)))
+        self.integrator = ReferenceIntegrator(self.dt, params["qdd.mode"], params["qdd.tau"])
+        ident = "none" if self.reading == "nominal" else self.identifier_kind
+        self.label = f"arns[{self.reading}{'' if ident == 'none' else ', ' + ident}]"
+        self.theta_id: ThetaIdentifier | None = None
+        self.payload_id: PayloadIdentifier | None = None
+        if self.reading == "payload":
+            opts = {**self.opts, "delta": float(params["payload.delta"])}
+            self.payload_id = PayloadIdentifier(self.mmap, self.identifier_kind, **opts)
+        self.a_hat = np.zeros(self.n)
+        self._last_omega0, self._last_theta_dot = 0.0, np.zeros(self.n)
+        self.steps = 0
+        self.fallbacks = 0  # payload reading: steps where the rebuilt model was unphysical
+
+    # ------------------------------------------------------------------ the step
+    def step(self, meas: Measurement) -> Reference:
+        """Identify from this measurement, then plan qdot_d by Eq. (19) and integrate q_d."""
+        if not self.integrator.started:
+            self.integrator.start(meas.theta)
+        self.a_hat, a_nom, identified = self._a_hat(meas)
+        self._last_omega0, self._last_theta_dot = meas.omega0, meas.theta_dot
+        pinv = self.pinv
+        if identified:  # trust bound: an identified row much smaller than the nominal one
+            pinv = pinv.with_floor(self.nominal_ratio * float(np.linalg.norm(a_nom)))
+        qd_d = feedback_rates(
+            self.a_hat, meas.theta_dot, meas.omega0, self.xi_dot, self.k_omega, pinv
+        )
+        self.steps += 1
+        return self.integrator.step(meas.t, qd_d)
+
+    def _a_hat(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(a-hat for Eq. 19, the nominal a at the measured q, whether a-hat is identified)."""
+        q = measured_q(meas)
+        use_id = self.steps >= self.warmup_steps
+        if self.reading == "payload":
+            assert self.payload_id is not None
+            self.payload_id.update(q, measured_v(meas))
+            if not use_id:
+                return (a := self.mmap.rows(q).a), a, False
+            try:
+                nominal, rows = self.mmap.rows_both(q, self.payload_id.payload)
+            except ValueError:  # identified total mass not positive
+                nominal, rows = self.mmap.rows(q), None
+            if rows is None or not rows.h_omega > 0.0:
+                self.fallbacks += 1
+                return nominal.a, nominal.a, False
+            return rows.a, nominal.a, True
+        a_nom = self.mmap.rows(q).a
+        if self.reading == "nominal":
+            return a_nom, a_nom, False
+        correction = self.theta_form == "correction"
+        if self.theta_id is None:
+            self.theta_id = ThetaIdentifier(
+                self.identifier_kind,
+                self.n,
+                self._theta_prior(meas, a_nom, correction),
+                **self.opts,
+            )
+        if correction:  # omega0 + a_nom(q)^T thetadot = c - (a - a_nom(q))^T thetadot
+            y = meas.omega0 + float(a_nom @ meas.theta_dot)
+            a_id = a_nom + self.theta_id.update(meas.theta_dot, y)[1:]
+        else:  # absolute, the paper's: omega0 = c - a^T thetadot
+            a_id = self.theta_id.update(meas.theta_dot, meas.omega0)[1:]
+        return (a_id, a_nom, True) if use_id else (a_nom, a_nom, False)
+
+    def _theta_prior(self, meas: Measurement, a_nom: np.ndarray, correction: bool) -> np.ndarray:
+        """Prior mean of [c; a] (absolute) or [c; a - a_nom] (correction), from the nominal."""
+        if self.theta_prior == "zero":
+            return np.zeros(self.n + 1)
+        c = meas.omega0 + float(a_nom @ meas.theta_dot)
+        return np.r_[c, np.zeros(self.n)] if correction else np.r_[c, a_nom]
+
+    # ------------------------------------------------------------------ explicit state
+    def state(self) -> dict[str, Any]:
+        """Everything carried from step to step (copies): integrator, identifier, counters."""
+        return {
+            "integrator": self.integrator.state(),
+            "theta_id": None if self.theta_id is None else self.theta_id.ident.state(),
+            "theta_prior": None if self.theta_id is None else self.theta_id.ident.theta0,
+            "payload_id": None if self.payload_id is None else self.payload_id.state(),
+            "a_hat": self.a_hat.copy(),
+            "steps": self.steps,
+            "fallbacks": self.fallbacks,
+        }
+
+    def load_state(self, state: Mapping[str, Any]) -> None:
+        """Restore a state produced by ``state`` of a planner built from the same params."""
+        self.integrator.load_state(state["integrator"])
+        if state["theta_id"] is None:
+            self.theta_id = None
+        else:
+            prior = np.asarray(state["theta_prior"])[:, 0]
+            self.theta_id = ThetaIdentifier(self.identifier_kind, self.n, prior, **self.opts)
+            self.theta_id.ident.load_state(state["theta_id"])
+        if self.payload_id is not None and state["payload_id"] is not None:
+            self.payload_id.load_state(state["payload_id"])
+        self.a_hat = np.array(state["a_hat"], float)
+        self.steps = int(state["steps"])
+        self.fallbacks = int(state["fallbacks"])
+
+    # ------------------------------------------------------------------ what to record
+    def diagnostics(self) -> dict[str, Any]:
+        """The fields of spacebot_msgs/IdentifierState for the latest step.
+
+        ``theta_hat`` is a (rows, cols) array (the message carries it flattened row-major).
+
+        ``theta``: theta_hat = [c, a_1..a_n] (rows n+1, cols 1), residuals in rad/s; with
+        ``theta.form: correction`` the a-part is the correction a - a_nom(q).
+        ``payload``: theta_hat = (m, m c_x, m c_y, J, P0x, P0y, L0) with J the inertia about
+        joint n's axis (rows 7, cols 1); eps1/eps2 hold one residual per momentum row
+        (Px, Py, L). ``nominal``: theta_hat = [c, a] of the nominal model, no residuals.
+        Extra key ``a_hat``: the a used by Eq. (19) this step.
+        """
+        base: dict[str, Any] = {"reading": self.reading, "a_hat": self.a_hat.copy()}
+        if self.theta_id is not None:
+            ident = self.theta_id.ident
+            theta = self.theta_id.estimate
+            base.update(
+                kind=MSG_KIND[self.identifier_kind],
+                eps1=ident.eps1,
+                eps2=ident.eps2,
+                trace_pn=ident.trace_pn,
+                n_samples=ident.n_samples,
+            )
+        elif self.payload_id is not None:
+            theta = self.payload_id.estimate
+            base.update(
+                kind=MSG_KIND[self.identifier_kind],
+                eps1=self.payload_id.eps1.copy(),
+                eps2=self.payload_id.eps2.copy(),
+                trace_pn=self.payload_id.trace_pn,
+                n_samples=self.payload_id.n_steps,
+            )
+        else:
+            c = self._last_omega0 + float(self.a_hat @ self._last_theta_dot)
+            theta = np.r_[c, self.a_hat] if self.steps else np.zeros(0)
+            base.update(kind="none", eps1=np.zeros(0), eps2=np.zeros(0), trace_pn=0.0, n_samples=0)
+        theta = np.asarray(theta, float).reshape(-1, 1)  # a column: rows x cols = (p, 1)
+        base.update(theta_hat=theta, rows=theta.shape[0], cols=1)
+        return base

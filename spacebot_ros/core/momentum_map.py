@@ -1,0 +1,238 @@
+"""Momentum map of the planar free-floating robot for any model the planner holds (Eqs. 10-12).
+
+The reactionless planner needs, at the measured configuration q, the angular row of the
+centroidal momentum map, ``L_cm = H_omega omega0 + H_omega_phi thetadot`` (Eq. 11/12; the base
+translation columns of that row are zero), the linear rows ``P = A_P v`` and the CoM r_g, so that
+``L0 - r_g x P0 = L_cm`` (Eq. 12) can be formed.
+
+"Any model" means the nominal robot (Table 1, what every node knows) plus, optionally, a payload
+held by the last link described by its *linear* inertial parameters (Atkeson-style)
+
+    pi = (m, h_x, h_y, J),   h = m c,   J = I_cm + m |c|^2,
+
+with c the payload CoM in the last link's joint frame (measured from joint n) and J its inertia
+about joint n's axis. The total momentum is linear in pi (``payload_regressor``), which is what
+the payload identifier of ``payload_id`` exploits; and the momentum map of "nominal robot +
+payload pi" is assembled here in closed form from one Pinocchio pass over the nominal model, so a
+planner can "rebuild the model" from a new estimate every control step at no extra cost. It
+equals ``RobotModel(robot, payload).centroidal_map`` to round-off (``test_rns``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from spacebot_ros.core.model import N_BASE, PayloadParams, RobotModel, RobotParams
+
+
+@dataclass(frozen=True)
+class PayloadInertia:
+    """Linear inertial parameters pi = (m, m c_x, m c_y, J) of a payload on the last link.
+
+    ``first_moment`` and ``inertia_joint`` are about joint n, in link n's frame: these are the
+    parameters the momentum is linear in. ``com`` and ``inertia_cm`` give the usual ones back.
+    """
+
+    mass: float
+    first_moment: tuple[float, float]
+    inertia_joint: float
+
+    @classmethod
+    def from_vector(cls, pi: np.ndarray) -> PayloadInertia:
+        """From (m, h_x, h_y, J)."""
+        return cls(float(pi[0]), (float(pi[1]), float(pi[2])), float(pi[3]))
+
+    @classmethod
+    def from_payload_params(cls, robot: RobotParams, payload: PayloadParams) -> PayloadInertia:
+        """From the plant-style description (offset beyond the tip of link n, inertia at CoM)."""
+        cx = robot.link_a[-1] + robot.link_b[-1] + payload.offset
+        cy = payload.lateral_offset
+        m = payload.mass
+        return cls(m, (m * cx, m * cy), payload.inertia + m * (cx * cx + cy * cy))
+
+    def as_vector(self) -> np.ndarray:
+        """(m, h_x, h_y, J)."""
+        return np.array([self.mass, *self.first_moment, self.inertia_joint])
+
+    @property
+    def com(self) -> np.ndarray:
+        """CoM in link n's joint frame (m); NaN for a massless payload."""
+        if self.mass == 0.0:
+            return np.full(2, np.nan)
+        return np.asarray(self.first_moment) / self.mass
+
+    @property
+    def inertia_cm(self) -> float:
+        """Inertia about the payload's own CoM, J - |h|^2 / m (kg m^2)."""
+        if self.mass == 0.0:
+            return self.inertia_joint
+        hx, hy = self.first_moment
+        return self.inertia_joint - (hx * hx + hy * hy) / self.mass
+
+    def to_payload_params(self, robot: RobotParams) -> PayloadParams:
+        """Back to the plant-style description (for building a ``RobotModel``)."""
+        c = self.com
+        return PayloadParams(
+            self.mass,
+            self.inertia_cm,
+            float(c[0]) - robot.link_a[-1] - robot.link_b[-1],
+            float(c[1]),
+        )
+
+
+@dataclass
+class MomentumRows:
+    """The momentum map at one configuration: momentum = rows @ v (v = [v0, omega0, thetadot])."""
+
+    linear: np.ndarray  # (2, nv): P = linear @ v
+    angular_origin: np.ndarray  # (nv,): L about the inertial origin
+    angular_cm: np.ndarray  # (nv,): L about the system CoM; entries 0, 1 are zero
+    com: np.ndarray  # (2,): system CoM r_g
+    mass: float  # total mass
+
+    @property
+    def h_omega(self) -> float:
+        """H_omega of Eq. (11): the base-rotation entry of the angular row (kg m^2)."""
+        return float(self.angular_cm[2])
+
+    @property
+    def h_omega_phi(self) -> np.ndarray:
+        """H_omega_phi of Eq. (11): the joint entries of the angular row (1 x n, as (n,))."""
+        return self.angular_cm[N_BASE:]
+
+    @property
+    def a(self) -> np.ndarray:
+        """a = H_omega_phi^T / H_omega: omega0 = c - a^T thetadot with c = L_cm / H_omega."""
+        return self.angular_cm[N_BASE:] / self.angular_cm[2]
+
+    def l_cm_from_momentum(self, p0: np.ndarray, l0: float) -> float:
+        """L0 - r_g x P0 (Eq. 12's right side) for origin-referred initial momenta P0, L0."""
+        return float(l0 - (self.com[0] * p0[1] - self.com[1] * p0[0]))
+
+
+def _cross_rows(r: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """z-component of r x (rows @ v) as a row: r_x rows[1] - r_y rows[0]."""
+    return r[0] * rows[1] - r[1] * rows[0]
+
+
+class MomentumMap:
+    """Momentum rows of "nominal robot + optional payload pi" at a configuration q (Eq. 10).
+
+    One Pinocchio pass (centroidal map and last-joint Jacobian of the nominal model) per call;
+    the payload enters in closed form, linear in pi. Owns its own ``pin.Data`` workspace.
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.robot = robot
+        self.nominal = RobotModel(robot)
+        self.model = self.nominal.model
+        self.data = self.model.createData()
+        self.nv = self.model.nv
+        self.n = robot.n_joints
+        self.nominal_mass = self.nominal.total_mass
+        self._jid = self.model.getJointId(f"j{self.n}")
+        self._sel = [0, 1, 5]
+        self._cache_q: bytes | None = None
+        self._cache: tuple[np.ndarray, ...] = ()
+
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Nominal rows [Px, Py, L_cm], nominal CoM, joint-n position, rotation, Jacobian.
+
+        The last configuration's result is kept (read-only use): a planner step asks for the
+        regressor and the rows at the same q.
+        """
+        key = q.tobytes()
+        if key == self._cache_q:
+            return self._cache
+        ag = pin.computeCentroidalMap(self.model, self.data, q)[self._sel, :]
+        com = self.data.com[0][:2].copy()
+        omi = self.data.oMi[self._jid]
+        pos = omi.translation[:2].copy()
+        rot = omi.rotation[:2, :2].copy()
+        jac = pin.computeJointJacobian(self.model, self.data, q, self._jid)  # LOCAL frame
+        # LOCAL -> world-aligned linear velocity of joint n's origin: R @ J_local[0:3].
+        jw = np.empty((3, self.nv))
+        jw[:2] = rot @ jac[:2]
+        jw[2] = jac[5]
+        self._cache_q, self._cache = key, (ag, com, pos, rot, jw)
+        return self._cache
+
+    def rows(self, q: np.ndarray, payload: PayloadInertia | None = None) -> MomentumRows:
+        """The momentum map at q for the nominal robot, plus ``payload`` if given."""
+        return self.rows_both(q, payload)[1]
+
+    def rows_both(
+        self, q: np.ndarray, payload: PayloadInertia | None
+    ) -> tuple[MomentumRows, MomentumRows]:
+        """(nominal rows, rows with ``payload``) at q from one kinematics pass."""
+        q = np.asarray(q, float)
+        ag, com_nom, pos, rot, jw = self._kinematics(q)
+        lin = ag[:2].copy()
+        l_cm_nom = ag[2].copy()
+        l_origin = l_cm_nom + _cross_rows(com_nom, lin)
+        nominal = MomentumRows(lin, l_origin, l_cm_nom, com_nom.copy(), self.nominal_mass)
+        if payload is None:
+            return nominal, nominal
+        m = payload.mass
+        r = rot @ np.asarray(payload.first_moment, float)  # R h, world axes
+        jv, jom = jw[:2], jw[2]
+        p_pay = m * jv + np.outer(np.array([-r[1], r[0]]), jom)  # m v_n + omega x (R h)
+        l_pay = _cross_rows(pos, p_pay) + _cross_rows(r, jv) + payload.inertia_joint * jom
+        mass = self.nominal_mass + m
+        if not mass > 0.0:
+            raise ValueError(f"total mass must be positive, got {mass!r} (payload mass {m!r})")
+        com = (self.nominal_mass * com_nom + m * pos + r) / mass
+        lin = lin + p_pay
+        l_origin = l_origin + l_pay
+        l_cm = l_origin - _cross_rows(com, lin)
+        return nominal, MomentumRows(lin, l_origin, l_cm, com, mass)
+
+    def payload_regressor(
+        self, q: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Y (3 x 4) with [P_payload; L_payload,origin] = Y pi, plus the nominal P and L_origin.
+
+        Returns ``(Y, P_nominal (2,), L_nominal_origin)`` at (q, v); the payload momentum is
+        linear in pi = (m, h_x, h_y, J) (module docstring).
+        """
+        q = np.asarray(q, float)
+        v = np.asarray(v, float)
+        ag, com_nom, pos, rot, jw = self._kinematics(q)
+        p_nom = ag[:2] @ v
+        l_nom = float(ag[2] @ v) + float(com_nom[0] * p_nom[1] - com_nom[1] * p_nom[0])
+        vn = jw[:2] @ v  # velocity of joint n's origin
+        om = float(jw[2] @ v)  # angular velocity of link n
+        e1, e2 = rot[:, 0], rot[:, 1]
+        y = np.empty((3, 4))
+        # P = m v_n + omega (-(Rh)_y, (Rh)_x) and Rh = h_x e1 + h_y e2.
+        y[:2, 0] = vn
+        y[:2, 1] = om * np.array([-e1[1], e1[0]])
+        y[:2, 2] = om * np.array([-e2[1], e2[0]])
+        y[:2, 3] = 0.0
+        # L_origin = p_n x P + (Rh) x v_n + J omega.
+        cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
+        y[2, 0] = cross(pos, vn)
+        y[2, 1] = cross(pos, y[:2, 1]) + cross(e1, vn)
+        y[2, 2] = cross(pos, y[:2, 2]) + cross(e2, vn)
+        y[2, 3] = om
+        return y, p_nom, l_nom
+
+
+def damped_pinv_row(h: np.ndarray, threshold: float, max_damping: float) -> np.ndarray:
+    """Pseudo-inverse h^+ (n,) of a row vector h (1 x n), damped near |h| -> 0.
+
+    h^+ = h^T / (|h|^2 + rho^2) with the variable damping of Nakamura & Hanafusa:
+    rho^2 = max_damping^2 (1 - (|h| / threshold)^2) for |h| < threshold, else 0. So it is the
+    exact Moore-Penrose inverse (rho = 0) away from the singularity, and bounded by
+    1 / (2 max_damping) when H_omega_phi nearly vanishes (Eq. 13's singular case).
+    """
+    s2 = float(h @ h)
+    rho2 = 0.0
+    if threshold > 0.0 and s2 < threshold * threshold:
+        rho2 = max_damping * max_damping * (1.0 - s2 / (threshold * threshold))
+    if s2 + rho2 == 0.0:
+        return np.zeros_like(h)
+    return h / (s2 + rho2)

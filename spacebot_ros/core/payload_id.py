@@ -1,0 +1,163 @@
+"""Payload identification from momentum conservation: the spec's ``payload`` reading (section 4).
+
+No external force or torque acts on the free-floating system, so its linear momentum P and its
+angular momentum about the inertial origin L are constant (Eq. 10, Fig. 6). Split the system
+into the nominal robot (known model) and the payload held by link n. The payload's momentum is
+linear in its inertial parameters pi = (m, m c_x, m c_y, J) (``momentum_map``), so at every
+measured (q, v) (which needs the base pose, for the origin-referred L)
+
+    [P_nom(q, v); L_nom(q, v)] = [-Y(q, v) | I_3] [pi; P0; L0]                      (*)
+
+is a linear regression in seven constant unknowns (Eq. 17's form), with three rows per step.
+The rows go one at a time into one of the common identifiers (RLS, forgetting RLS, SW-RLS
+Eq. 18), so the ``theta`` and ``payload`` readings share them. Window and forgetting are per
+control step: an SW-RLS window of u steps holds 3u rows, a forgetting factor lam per step is
+lam^(1/3) per row.
+
+Before a capture the payload is absent, so (*) holds with pi = 0 and the robot's own P0, L0; a
+capture changes all seven unknowns at once - the abrupt change windowed and forgetting
+identifiers are for.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.core.identifiers import Identifier, make_identifier
+from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia
+
+N_PARAMS = 7  # m, h_x, h_y, J, P0x, P0y, L0
+ROWS_PER_STEP = 3
+PARAM_NAMES = ("m", "m_cx", "m_cy", "J", "P0x", "P0y", "L0")
+
+
+def identifier_for_rows(
+    kind: str,
+    p: int,
+    rows_per_step: int,
+    *,
+    window: int,
+    lam: float,
+    delta: float,
+    pn_max: float | None,
+    theta0: np.ndarray,
+) -> Identifier:
+    """An identifier whose window / forgetting are per control step of ``rows_per_step`` rows."""
+    if kind == "sw_rls":
+        return make_identifier(
+            kind, p, 1, window=window * rows_per_step, delta=delta, theta0=theta0
+        )
+    if kind == "forgetting":
+        return make_identifier(
+            kind, p, 1, lam=lam ** (1.0 / rows_per_step), delta=delta, theta0=theta0, pn_max=pn_max
+        )
+    return make_identifier(kind, p, 1, delta=delta, theta0=theta0)
+
+
+class PayloadIdentifier:
+    """Identifies pi, P0 and L0 online from (*) (module docstring) with a chosen identifier.
+
+    The prior (``theta0`` of the identifier) is "no payload, the nominal momenta of the first
+    sample", i.e. what the planner believes before any data: the identifier is built on the
+    first ``update``.
+    """
+
+    def __init__(
+        self,
+        mmap: MomentumMap,
+        kind: str,
+        *,
+        window: int = 1000,
+        lam: float = 0.999,
+        delta: float = 1.2,
+        pn_max: float | None = None,
+    ) -> None:
+        self.mmap = mmap
+        self.kind = kind
+        self._opts = {
+            "window": int(window),
+            "lam": float(lam),
+            "delta": float(delta),
+            "pn_max": pn_max,
+        }
+        self.ident: Identifier | None = None
+        self.eps1 = np.zeros(ROWS_PER_STEP)
+        self.eps2 = np.zeros(ROWS_PER_STEP)
+        self.n_steps = 0
+
+    def _build(self, p_nom: np.ndarray, l_nom: float) -> Identifier:
+        theta0 = np.r_[0.0, 0.0, 0.0, 0.0, p_nom, l_nom]
+        return identifier_for_rows(self.kind, N_PARAMS, ROWS_PER_STEP, theta0=theta0, **self._opts)
+
+    @staticmethod
+    def regression(y: np.ndarray, p_nom: np.ndarray, l_nom: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rows psi (3 x 7) and observations phi (3,) of (*)."""
+        psi = np.zeros((ROWS_PER_STEP, N_PARAMS))
+        np.negative(y, out=psi[:, :4])
+        psi[0, 4] = psi[1, 5] = psi[2, 6] = 1.0
+        return psi, np.array((p_nom[0], p_nom[1], l_nom))
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Absorb one measured (q, v); return the estimate (m, h_x, h_y, J, P0x, P0y, L0)."""
+        y, p_nom, l_nom = self.mmap.payload_regressor(q, v)
+        if self.ident is None:
+            self.ident = self._build(p_nom, l_nom)
+        psi, phi = self.regression(y, p_nom, l_nom)
+        ident = self.ident
+        for i in range(ROWS_PER_STEP):
+            ident.update(psi[i], phi[i : i + 1])
+            self.eps1[i] = ident.eps1[0]
+            self.eps2[i] = ident.eps2[0]
+        self.n_steps += 1
+        return self.estimate
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """(m, h_x, h_y, J, P0x, P0y, L0); zeros before the first update."""
+        return np.zeros(N_PARAMS) if self.ident is None else self.ident.estimate[:, 0]
+
+    @property
+    def payload(self) -> PayloadInertia:
+        """The identified payload (linear parameters), for rebuilding the momentum map."""
+        return PayloadInertia.from_vector(self.estimate[:4])
+
+    @property
+    def p0(self) -> np.ndarray:
+        return self.estimate[4:6]
+
+    @property
+    def l0(self) -> float:
+        return float(self.estimate[6])
+
+    @property
+    def trace_pn(self) -> float:
+        return 0.0 if self.ident is None else self.ident.trace_pn
+
+    def information_matrix(self) -> np.ndarray:
+        """PN^-1: the (regularized) information matrix of the data the identifier holds."""
+        if self.ident is None:
+            return np.eye(N_PARAMS) / self._opts["delta"]
+        return np.linalg.inv(self.ident.pn)
+
+    def state(self) -> dict[str, Any]:
+        """Complete state (copies)."""
+        return {
+            "ident": None if self.ident is None else self.ident.state(),
+            "theta0": None if self.ident is None else self.ident.theta0,
+            "eps1": self.eps1.copy(),
+            "eps2": self.eps2.copy(),
+            "n_steps": self.n_steps,
+        }
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        if state["ident"] is None:
+            self.ident = None
+        else:
+            th0 = np.asarray(state["theta0"])[:, 0]
+            self.ident = self._build(th0[4:6], float(th0[6]))
+            self.ident.load_state(state["ident"])
+        self.eps1[...] = state["eps1"]
+        self.eps2[...] = state["eps2"]
+        self.n_steps = int(state["n_steps"])
