@@ -20,6 +20,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml"))),
+        ("share/" + PACKAGE + "/config/schemes", sorted(glob("config/schemes/*.yaml"))),
         ("share/" + PACKAGE + "/msg_defs/msg", sorted(glob("msg_defs/msg/*.msg"))),
         ("lib/" + PACKAGE, sorted(glob("launchers/*"))),
     ],

@@ -155,8 +155,15 @@ def plan_compare_main(argv: Sequence[str] | None = None) -> int:
     return plan_main(argv)
 
 
+def compare_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot compare``: schemes S0-S4 in both settings, Tables 3-6 (issue 4)."""
+    from spacebot_ros.compare.compare_schemes import main as schemes_main
+
+    return schemes_main(argv)
+
+
 COMMANDS = {"sim": sim_main, "analyze": analyze_main, "plan-compare": plan_compare_main,
-            "bag": bag_main}
+            "compare": compare_main, "bag": bag_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -166,6 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
               "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
               "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
+              "  compare  controller schemes S0-S4, paper and 1 kHz settings (issue 4)\n"
               "  plan-compare  reactionless planners side by side (issue 3)\n"
               "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)",
               file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
@@ -187,6 +195,10 @@ def analyze_entry() -> None:
 
 def plan_compare_entry() -> None:
     _entry(plan_compare_main)
+
+
+def compare_entry() -> None:
+    _entry(compare_main)
 
 
 def spacebot_entry() -> None:

@@ -145,7 +145,15 @@ def test_simulator_refuses_a_bad_file_and_writes_nothing(tmp_path):
 
 def test_a_window_longer_than_the_run_is_refused(tmp_path):
     path = _write(tmp_path, {"/**": {"ros__parameters": {"run": {"duration": 0.1}}},
-                             "planner": {"ros__parameters": {"identifier": {
-                                 "kind": "sw_rls", "window": 5000}}}})
+                             "planner": {"ros__parameters": {
+                                 "kind": "arns", "reading": "theta",
+                                 "identifier": {"kind": "sw_rls", "window": 5000}}}})
     message = _refused(path)
     assert "planner.identifier.window" in message and "longer than the run" in message
+
+
+def test_config_error_survives_pickling():
+    import pickle
+
+    err = pickle.loads(pickle.dumps(ConfigError(["a.yaml: x: bad", "b.yaml: y: bad"])))
+    assert err.problems == ["a.yaml: x: bad", "b.yaml: y: bad"]

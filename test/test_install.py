@@ -1,6 +1,7 @@
 """A pip install into a fresh venv is a correct ament package with runnable lib/ executables."""
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -18,8 +19,14 @@ def fresh_prefix(tmp_path_factory) -> Path:
     work = tmp_path_factory.mktemp("fresh")
     venv = work / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    # Build from a copy: setuptools writes build/ into the source tree, and two builds sharing
+    # it (parallel test runs) would mix their outputs.
+    src = work / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".venv", ".git", "bags", "build", "*.egg-info", "__pycache__", ".pytest_cache",
+        ".hypothesis", ".ruff_cache"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps",
-                    "--no-build-isolation", "-w", str(work / "dist"), str(ROOT)],
+                    "--no-build-isolation", "-w", str(work / "dist"), str(src)],
                    check=True, timeout=300)
     wheel = next((work / "dist").glob("spacebot_ros-*.whl"))
     subprocess.run([sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"),

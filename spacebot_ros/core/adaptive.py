@@ -11,7 +11,8 @@ measured configuration, either
 
 Two couplings use it: ``step`` is one zero-order-hold 1 kHz step (what the node graph runs);
 ``begin_step`` / ``stage`` / ``end_step`` let the simulator evaluate the law and integrate the
-adaptive state at every RK4 stage (the paper's continuous-time setting).
+adaptive state at every RK4 stage (the paper's continuous-time setting). The torque limit is
+applied inside the law (per joint), so the torque every stage sees is the saturated one.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from spacebot_ros.core.interfaces import ControlOutput, Reference
 from spacebot_ros.core.joint_control import JointController, LawEval, PSOSettings, Scheme
@@ -29,32 +31,61 @@ from spacebot_ros.core.plant import Measurement
 
 
 def axis_inertias(model: RobotModel, q: np.ndarray, mode: str) -> np.ndarray:
-    """Nominal M_ii of each joint at configuration q (see module docstring)."""
-    m = model.mass_matrix(q)
+    """Nominal M_ii of each joint at configuration q (see module docstring).
+
+    Straight from Pinocchio's workspace (computeMinverse / crba, upper triangles only): this
+    runs every control step, and the symmetrized full matrices cost 10x more.
+    """
     if mode == "effective":
-        return 1.0 / np.diag(np.linalg.inv(m))[N_BASE:]
-    m_bb, m_bq, m_qq = m[:N_BASE, :N_BASE], m[:N_BASE, N_BASE:], m[N_BASE:, N_BASE:]
-    return np.diag(m_qq - m_bq.T @ np.linalg.solve(m_bb, m_bq)).copy()
+        minv = pin.computeMinverse(model.model, model.data, q)
+        return 1.0 / minv.diagonal()[N_BASE:]
+    m = pin.crba(model.model, model.data, q)
+    m_bb = np.triu(m[:N_BASE, :N_BASE])
+    m_bb += np.triu(m_bb, 1).T
+    m_bq = m[:N_BASE, N_BASE:]
+    x = np.linalg.solve(m_bb, m_bq)
+    return m.diagonal()[N_BASE:] - np.einsum("bj,bj->j", m_bq, x)
 
 
-SCHEME_KINDS = {"s0_pd": "pd", "s1_rbf": "rbf", "s2_elm": "elm", "s3_robust_elm": "robust_elm",
-                "s4_pso_elm": "pso_elm"}
+SCHEME_KINDS = {
+    "s0_pd": "pd",
+    "s1_rbf": "rbf",
+    "s2_elm": "elm",
+    "s3_robust_elm": "robust_elm",
+    "s4_pso_elm": "pso_elm",
+}
 """Parameter value -> JointController kind (Section 6's Schemes; S0 is our PD baseline)."""
 
 
 def scheme_from_params(p: Mapping[str, Any]) -> Scheme:
     """The JointController configuration from the controller node's parameters."""
     pso = PSOSettings(
-        preset=p["pso.preset"], n_particles=p["pso.particles"], period=p["pso.period"],
-        window=p["pso.window"], ridge=p["pso.ridge"], margin=p["pso.margin"],
-        refresh_pbest=p["pso.refresh_pbest"], dhat_filter_tau=p["pso.dhat_filter_tau"],
-        s_max=p["pso.s_max"])
+        preset=p["pso.preset"],
+        n_particles=p["pso.particles"],
+        period=p["pso.period"],
+        window=p["pso.window"],
+        ridge=p["pso.ridge"],
+        margin=p["pso.margin"],
+        refresh_pbest=p["pso.refresh_pbest"],
+        dhat_filter_tau=p["pso.dhat_filter_tau"],
+        s_max=p["pso.s_max"],
+    )
     return Scheme(
-        kind=SCHEME_KINDS[p["scheme"]], K=tuple(p["gains.K"]), Lambda=tuple(p["gains.Lambda"]),
-        gamma=p["adaptive.gamma"], E_max=tuple(p["robust.E_max"]), phi=p["robust.phi"],
-        robust=p["robust.kind"], input_scaling=p["adaptive.input_scaling"],
-        l=p["adaptive.hidden_nodes"], seed=p["seed"], torque_limit=None,
-        use_qdd_d=p["use_qdd_d"], pso=pso)
+        kind=SCHEME_KINDS[p["scheme"]],
+        K=tuple(p["gains.K"]),
+        Lambda=tuple(p["gains.Lambda"]),
+        gamma=p["adaptive.gamma"],
+        leakage=p["adaptive.leakage"],
+        E_max=tuple(p["robust.E_max"]),
+        phi=p["robust.phi"],
+        robust=p["robust.kind"],
+        input_scaling=p["adaptive.input_scaling"],
+        l=p["adaptive.hidden_nodes"],
+        seed=p["seed"],
+        torque_limit=tuple(p["torque_limit"]),
+        use_qdd_d=p["use_qdd_d"],
+        pso=pso,
+    )
 
 
 @dataclass
@@ -78,51 +109,86 @@ class AdaptiveController:
         self.mii_mode = params["mii"]
         self.limit = np.asarray(params["torque_limit"], float)
         self.dt = float(params["run.dt"])
-        self.saturation_count = 0
+        self.last_pso = None
 
     @property
     def beta(self) -> np.ndarray:
         """The adaptive output weights (n, l): the state the continuous coupling integrates."""
         return self.law.beta
 
-    def _q(self, meas: Measurement) -> np.ndarray:
-        return np.r_[meas.base_pose, meas.theta]
+    @property
+    def saturation_count(self) -> int:
+        """Clipped joint-steps so far (the torque of each step's start, in both couplings)."""
+        return self.law.saturation_count
 
-    def _output(self, ev_tau: np.ndarray, parts: dict[str, np.ndarray]) -> ControlOutput:
-        tau = np.clip(ev_tau, -self.limit, self.limit)
-        sat = tau != ev_tau
-        self.saturation_count += int(np.count_nonzero(sat))
-        return ControlOutput(tau, sat, parts)
+    def diagnostics(self) -> dict[str, Any] | None:
+        """PsoState fields (msg_defs) after a step that ran a PSO-ELM iteration, else None.
 
-    @staticmethod
-    def _parts(e, r, tau_pd, tau_a, tau_r, beta: np.ndarray) -> dict[str, np.ndarray]:
-        norm = np.linalg.norm(beta, axis=1) if beta.size else np.zeros(len(e))
-        return {"e": e, "r": r, "tau_pd": tau_pd, "tau_a": tau_a, "tau_r": tau_r,
-                "beta_norm": norm}
+        best_fitness: the swarm's global best on the current window; fitness_in_use: the
+        (float64) score of the features in use after this iteration's decision.
+        """
+        ev = self.last_pso
+        pso = self.law.pso
+        if ev is None or pso is None:
+            return None
+        return {
+            "best_fitness": pso.swarm.gbest_f.copy(),
+            "fitness_in_use": np.where(ev.adopted, ev.score_best, ev.score_in_use),
+            "adopted_count": pso.adoptions.copy(),
+            "iteration": ev.iteration,
+        }
+
+    def axis_inertias(self, meas: Measurement) -> np.ndarray:
+        """Nominal M_ii at the measured configuration (base pose and joint angles)."""
+        q = np.concatenate((meas.base_pose, meas.theta))
+        return axis_inertias(self.nominal, q, self.mii_mode)
+
+    def _output(self, ev: LawEval, beta: np.ndarray) -> ControlOutput:
+        norm = np.sqrt(np.einsum("nl,nl->n", beta, beta)) if beta.size else np.zeros(self.n)
+        return ControlOutput(
+            ev.tau,
+            ev.saturated,
+            {
+                "e": ev.e,
+                "r": ev.r,
+                "tau_pd": ev.tau_pd,
+                "tau_a": ev.tau_a,
+                "tau_r": ev.tau_r,
+                "beta_norm": norm,
+            },
+        )
 
     # ---- zero-order hold: one evaluation per control step ------------------------------
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
-        m_ii = axis_inertias(self.nominal, self._q(meas), self.mii_mode)
-        info = self.law.step(self.dt, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d,
-                             m_ii)
-        self.last_pso = info.pso
-        tau_cmd = info.tau_pd + info.tau_a + info.tau_r
-        return self._output(tau_cmd, self._parts(info.e, info.r, info.tau_pd, info.tau_a,
-                                                 info.tau_r, self.law.beta))
+        ev, self.last_pso = self.law.step_eval(
+            self.dt,
+            meas.theta,
+            meas.theta_dot,
+            ref.q_d,
+            ref.qd_d,
+            ref.qdd_d,
+            self.axis_inertias(meas),
+        )
+        return self._output(ev, self.law.beta)
 
     # ---- continuous coupling: the law inside every integrator stage ---------------------
     def begin_step(self, meas: Measurement, ref: Reference) -> StepContext:
-        return StepContext(meas, ref, axis_inertias(self.nominal, self._q(meas), self.mii_mode))
+        return StepContext(meas, ref, self.axis_inertias(meas))
 
-    def stage(self, ctx: StepContext, s: float, theta: np.ndarray, theta_dot: np.ndarray,
-              beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Torque and d(beta)/dt at time meas.t + s; the reference advances with its rate."""
+    def stage(
+        self, ctx: StepContext, s: float, theta: np.ndarray, theta_dot: np.ndarray, beta: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Torque and d(beta)/dt at time meas.t + s; the reference advances with its rate.
+
+        M_ii is held over the step (evaluated at its start, like the planner's reference).
+        """
         ref = ctx.ref
-        ev = self.law.evaluate(beta, theta, theta_dot, ref.q_d + s * ref.qd_d, ref.qd_d,
-                               ref.qdd_d, ctx.m_ii)
+        q_d = ref.q_d + s * ref.qd_d if s else ref.q_d
         if ctx.start is None:
+            ev = self.law.evaluate(beta, theta, theta_dot, q_d, ref.qd_d, ref.qdd_d, ctx.m_ii)
             ctx.start = ev
-        return np.clip(ev.tau_cmd, -self.limit, self.limit), ev.beta_dot
+            return ev.tau, ev.beta_dot
+        return self.law.rate(beta, theta, theta_dot, q_d, ref.qd_d, ref.qdd_d, ctx.m_ii)
 
     def end_step(self, ctx: StepContext, beta: np.ndarray) -> ControlOutput:
         """Adopt the integrated adaptive state; report the step's initial evaluation."""
@@ -130,5 +196,4 @@ class AdaptiveController:
         assert ev is not None, "stage() was never called"
         self.law.beta = beta
         self.last_pso = self.law.observe(self.dt, ev, ctx.meas.theta_dot, ctx.m_ii)
-        return self._output(ev.tau_cmd, self._parts(ev.e, ev.r, ev.tau_pd, ev.tau_a, ev.tau_r,
-                                                    beta))
+        return self._output(ev, beta)

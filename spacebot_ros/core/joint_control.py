@@ -6,14 +6,17 @@ spec section 5 (the printed Eqs. 26/30/31 assume the opposite error convention f
     e = q - q_d,  ed = qd - qd_d,  r = ed + Lambda e                      (Eq. 8)
     tau_i = M_ii (tau_PD + tau_A + tau_R)                                 (Eq. 20)
     tau_PD = qdd_r - K r,       qdd_r = qdd_d - Lambda ed
-    tau_A  = -h(x) beta_hat,    beta_hat_dot = +gamma h(x) r              (Eqs. 25-26)
+    tau_A  = -h(x) beta_hat,    beta_hat_dot = +gamma h(x) r - sigma beta_hat  (Eqs. 25-26)
     tau_R  = -E_max sat(r / phi)   (boundary layer, default)  or  -E_max sign(r)   (Eq. 30)
 
 Substituting into Eq. (7) gives rdot = -K r + (D' - h beta_hat) - E_max sat(r/phi). If
 D' = h beta* + eps with |eps| <= E_max, then Q = M_ii (r^2/2 + |beta_hat - beta*|^2/(2 gamma))
 (Eq. 32 with torque-unit weights M_ii beta and gain M_ii gamma) has
 Qdot = M_ii (-K r^2 + r eps - E_max r sat(r/phi)) <= -M_ii K r^2 whenever |r| >= phi
-(Eq. 34), and Qdot <= M_ii phi max|eps| inside the layer.
+(Eq. 34), and Qdot <= M_ii phi max|eps| inside the layer. The leakage sigma (0 = the paper)
+adds -(M_ii sigma / gamma) (beta_hat - beta*).beta_hat: bounded instead of asymptotic, and it is
+what keeps the four laws from drifting against each other through the arm's coupling, which the
+argument above (D'_i exogenous) ignores; docs/method_controller.md has the derivation and data.
 
 Gains K, Lambda, gamma, E_max act on accelerations (the bracket of Eq. 20 is in rad/s^2);
 the torques reported (tau_pd, tau_a, tau_r) are M_ii times them, in N m, and sum to the
@@ -80,17 +83,21 @@ class Scheme:
 
     pd: S0, PD only (tau_A = tau_R = 0). rbf: S1, PD + RBF adaptive. elm: S2, PD + ELM
     adaptive. robust_elm: S3, S2 + robust term. pso_elm: S4, S3 + PSO of the ELM features.
-    K, Lambda, E_max may be scalars or one value per joint. ``torque_limit`` [N m] clips the
-    command (None = no limit); clipped joint-steps are counted. ``use_qdd_d=False`` replaces
-    qdd_d by 0 in both qdd_r and the network input (spec section 4 pitfall: under Eq. 19
-    qdd_d carries measured acceleration). ``input_scaling``: "scaled" (x / input_scale) or
-    "raw" (the paper). ``gamma`` is per the scaled features; with raw inputs the paper's 1.
+    K, Lambda, E_max may be scalars or one value per joint. ``torque_limit`` [N m] (a scalar
+    or one per joint) clips the command (None = no limit); clipped joint-steps are counted.
+    ``use_qdd_d=False`` replaces qdd_d by 0 in both qdd_r and the network input (spec
+    section 4 pitfall: under Eq. 19 a raw qdd_d carries the measured acceleration).
+    ``input_scaling``: "scaled" (x / input_scale) or "raw" (the paper). ``gamma`` is per the
+    scaled features; with raw inputs the paper's 1.
+    ``leakage`` sigma [1/s] adds the sigma-modification beta_hat_dot = gamma h r - sigma beta_hat
+    (0 = the paper's Eq. 26): without it the per-joint laws, coupled through the arm, drift.
     """
 
     kind: str = "robust_elm"
     K: float | tuple[float, ...] = 250.0
     Lambda: float | tuple[float, ...] = 2.0
     gamma: float = 50.0
+    leakage: float = 0.0
     E_max: float | tuple[float, ...] = 2.0
     phi: float = 0.05
     robust: str = "boundary"
@@ -98,7 +105,7 @@ class Scheme:
     input_scale: tuple[float, ...] | None = None
     l: int = 60  # noqa: E741 (the paper's name for the hidden-node count)
     seed: int = 0
-    torque_limit: float | None = None
+    torque_limit: float | tuple[float, ...] | None = None
     use_qdd_d: bool = True
     pso: PSOSettings = field(default_factory=PSOSettings)
 
@@ -119,6 +126,7 @@ class Scheme:
         pos("K", self.K)
         pos("Lambda", self.Lambda)
         pos("gamma", self.gamma, strict=False)
+        pos("leakage", self.leakage, strict=False)
         pos("E_max", self.E_max, strict=False)
         pos("phi", self.phi)
         if int(self.l) < 1:
@@ -206,8 +214,17 @@ class JointController:
         self.Lambda = _per_joint(scheme.Lambda, n, "Lambda")
         self.E_max = _per_joint(scheme.E_max, n, "E_max")
         self.gamma = float(scheme.gamma)
+        self.leakage = float(scheme.leakage)
         self.inv_phi = 1.0 / float(scheme.phi)
-        self.limit = np.inf if scheme.torque_limit is None else float(scheme.torque_limit)
+        self.limit = (
+            np.full(n, np.inf)
+            if scheme.torque_limit is None
+            else _per_joint(scheme.torque_limit, n, "torque_limit")
+        )
+        self._neg_limit = -self.limit
+        self._neg_E = -self.E_max
+        self._ones = np.ones(n)
+        self.use_qdd_d = bool(scheme.use_qdd_d)
         self.adaptive = scheme.kind != "pd"
         self.robust = scheme.kind in ("robust_elm", "pso_elm")
         self.sign_robust = scheme.robust == "sign"
@@ -236,6 +253,30 @@ class JointController:
             self.pso = PSOELM(self, np.random.default_rng(pso_ss))
 
     # ----------------------------------------------------------------- pure law
+    def _common(self, q, qd, q_d, qd_d, qdd_d):  # noqa: ANN001, ANN202
+        """e, ed, r, qdd_r - K r, and the augmented network input X = [x; 1] (6, n)."""
+        e = np.subtract(q, q_d)
+        ed = np.subtract(qd, qd_d)
+        lam = self.Lambda
+        r = lam * e
+        r += ed
+        qdd = np.asarray(qdd_d, float) if self.use_qdd_d else self._zeros
+        u = lam * ed
+        np.subtract(qdd, u, out=u)
+        u -= self.K * r
+        X = np.array((qdd, qd_d, q_d, e, ed, self._ones))
+        return e, ed, r, u, X
+
+    def _robust(self, r: np.ndarray) -> np.ndarray:
+        """u_R = -E_max sat(r / phi) (boundary layer) or -E_max sign(r) (Eq. 30, signs of 8)."""
+        if self.sign_robust:
+            return self._neg_E * np.sign(r)
+        z = r * self.inv_phi
+        np.maximum(z, -1.0, out=z)
+        np.minimum(z, 1.0, out=z)
+        z *= self._neg_E
+        return z
+
     def evaluate(
         self,
         beta: np.ndarray,
@@ -247,35 +288,56 @@ class JointController:
         M_ii: np.ndarray,
     ) -> LawEval:
         """Torque and adaptive-law derivative for the given beta (pure: no state changes)."""
-        q_d = np.asarray(q_d, float)
-        qd_d = np.asarray(qd_d, float)
-        e = np.asarray(q, float) - q_d
-        ed = np.asarray(qd, float) - qd_d
-        lam = self.Lambda
-        r = ed + lam * e
-        qdd = np.asarray(qdd_d, float) if self.scheme.use_qdd_d else self._zeros
-        u_pd = qdd - lam * ed - self.K * r
-        x = np.stack((qdd, qd_d, q_d, e, ed), axis=-1)
+        e, ed, r, u_pd, X = self._common(q, qd, q_d, qd_d, qdd_d)
+        x = X[:N_INPUTS].T
         if self.adaptive:
-            h = self.features(x)
-            u_a = -np.einsum("nl,nl->n", h, beta)
-            beta_dot = (self.gamma * r)[:, None] * h
+            hz = self.features.hidden(X.T[:, :, None])  # (n, l, 1)
+            h = hz[:, :, 0]
+            u_a = np.matmul(beta[:, None, :], hz)[:, 0, 0]
+            np.negative(u_a, out=u_a)
+            beta_dot = h * (self.gamma * r)[:, None]
+            if self.leakage:
+                beta_dot -= self.leakage * beta
         else:
             h = np.empty((self.n, 0))
             u_a = self._zeros
             beta_dot = h
-        if not self.robust:
-            u_r = self._zeros
-        elif self.sign_robust:
-            u_r = -self.E_max * np.sign(r)
-        else:
-            u_r = -self.E_max * np.clip(r * self.inv_phi, -1.0, 1.0)
+        u_r = self._robust(r) if self.robust else self._zeros
         M = np.asarray(M_ii, float)
         tau_pd, tau_a, tau_r = M * u_pd, M * u_a, M * u_r
-        tau_cmd = tau_pd + tau_a + tau_r
-        tau = np.clip(tau_cmd, -self.limit, self.limit)
+        tau_cmd = tau_pd + tau_a
+        tau_cmd += tau_r
+        tau = np.maximum(tau_cmd, self._neg_limit)
+        np.minimum(tau, self.limit, out=tau)
         sat = tau != tau_cmd
         return LawEval(tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, sat)
+
+    def rate(
+        self,
+        beta: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+        q_d: np.ndarray,
+        qd_d: np.ndarray,
+        qdd_d: np.ndarray,
+        M_ii: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(applied torque, beta_dot) only: what an integrator stage needs (pure, lean)."""
+        _, _, r, u, X = self._common(q, qd, q_d, qd_d, qdd_d)
+        if self.adaptive:
+            hz = self.features.hidden(X.T[:, :, None])
+            u -= np.matmul(beta[:, None, :], hz)[:, 0, 0]
+            beta_dot = hz[:, :, 0] * (self.gamma * r)[:, None]
+            if self.leakage:
+                beta_dot -= self.leakage * beta
+        else:
+            beta_dot = np.empty((self.n, 0))
+        if self.robust:
+            u += self._robust(r)
+        u *= M_ii
+        np.maximum(u, self._neg_limit, out=u)
+        np.minimum(u, self.limit, out=u)
+        return u, beta_dot
 
     def torque(
         self,
@@ -299,7 +361,8 @@ class JointController:
         qd_d: np.ndarray,
         qdd_d: np.ndarray,
     ) -> np.ndarray:
-        """beta_hat_dot = gamma h r (Eq. 26, sign per spec section 5), pure; shape (n, l)."""
+        """beta_hat_dot = gamma h r - sigma beta (Eq. 26, sign per spec section 5, with the
+        optional leakage sigma), pure; shape (n, l)."""
         ones = np.ones(self.n)
         return self.evaluate(beta, q, qd, q_d, qd_d, qdd_d, ones).beta_dot
 
@@ -321,10 +384,7 @@ class JointController:
         (caused by the previous command), used only by PSO-ELM; None = finite difference of
         qd.
         """
-        ev = self.evaluate(self.beta, q, qd, q_d, qd_d, qdd_d, M_ii)
-        if self.adaptive:
-            self.beta = self.beta + dt * ev.beta_dot
-        event = self.observe(dt, ev, qd, M_ii, thdd)
+        ev, event = self.step_eval(dt, q, qd, q_d, qd_d, qdd_d, M_ii, thdd)
         return StepInfo(
             ev.tau,
             ev.tau_pd,
@@ -337,6 +397,23 @@ class JointController:
             event,
         )
 
+    def step_eval(
+        self,
+        dt: float,
+        q: np.ndarray,
+        qd: np.ndarray,
+        q_d: np.ndarray,
+        qd_d: np.ndarray,
+        qdd_d: np.ndarray,
+        M_ii: np.ndarray,
+        thdd: np.ndarray | None = None,
+    ) -> tuple[LawEval, PSOEvent | None]:
+        """:meth:`step` without the StepInfo: the evaluation and the PSO outcome."""
+        ev = self.evaluate(self.beta, q, qd, q_d, qd_d, qdd_d, M_ii)
+        if self.adaptive:
+            self.beta = self.beta + dt * ev.beta_dot
+        return ev, self.observe(dt, ev, qd, M_ii, thdd)
+
     def observe(
         self,
         dt: float,
@@ -348,7 +425,7 @@ class JointController:
         """Once per control step, after beta has been advanced: count saturation, feed PSO."""
         self.steps += 1
         if ev.saturated.any():
-            self.saturation_count += int(ev.saturated.sum())
+            self.saturation_count += int(np.count_nonzero(ev.saturated))
             self.saturation_per_joint += ev.saturated
         if self.pso is None:
             return None
@@ -366,10 +443,12 @@ class PSOELM:
 
     Score of a candidate (A, b) of joint i (a particle, Eq. 27): the regularized LS objective
     min_beta (|H beta - y|^2 + lam |beta|^2) / W with H = features(A, b) on the window and
-    lam = ridge * W, computed as (y.y - rhs.beta) / W from the normal equations. All particles,
-    the features in use and (optionally) the personal bests of all joints go through one
-    batched solve. The best candidate is adopted only where it scores below the features in
-    use ("if the tracking error is on the rise, the original particle values are maintained").
+    lam = ridge * W. All particles, the features in use and (optionally) the personal bests of
+    all joints are scored by one batched float32 feature evaluation and one batched Cholesky of
+    the augmented Gram matrix (:meth:`score`); the features in use and the best candidate are
+    re-scored in float64 (:meth:`exact`) and the best is adopted only where it scores below the
+    features in use ("if the tracking error is on the rise, the original particle values are
+    maintained").
 
     Carry-over at adoption (so tau_A does not jump): beta_new is the ridge LS fit of
     h_new beta_new to the current output h_old beta_old over the window, then corrected
@@ -412,7 +491,9 @@ class PSOELM:
         self.events: deque[PSOEvent] = deque(maxlen=10000)
         self.iterations = 0
         self.adoptions = np.zeros(self.n, dtype=np.int64)
-        self._eye = np.eye(self.l)
+        self._diag = np.arange(self.l)
+        self._span = -1  # steps before an iteration that collect samples (set on first use)
+        self._work: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def observe(
         self,
@@ -422,45 +503,101 @@ class PSOELM:
         M_ii: np.ndarray,
         thdd: np.ndarray | None,
     ) -> PSOEvent | None:
-        """Push the sample completed by this step; every ``period`` steps run one iteration."""
-        if self._pending is not None:
-            x_prev, u_prev, qd_prev = self._pending
-            acc = (qd - qd_prev) / dt if thdd is None else np.asarray(thdd, float)
-            dh = acc - u_prev
-            tf = self.cfg.dhat_filter_tau
-            if self._y is None or tf <= 0.0:
-                self._y = dh
-            else:
-                self._y = self._y + (dt / (tf + dt)) * (dh - self._y)
-            j = self.count % self.W
-            self.xbuf[:, j] = x_prev
-            self.dbuf[:, j] = self._y
-            self.count += 1
-        self._pending = (ev.x, ev.tau / M_ii, qd.copy())
-        if self.count >= self.W and self.ctrl.steps % self.cfg.period == 0:
+        """Push the sample completed by this step; every ``period`` steps run one iteration.
+
+        Only the last ``window`` samples before an iteration are ever scored, so samples are
+        collected only over the ``window`` steps before it, plus ``10 dhat_filter_tau`` for
+        the low-pass to forget its start (e^-10); with period <= that span, every step.
+        """
+        if self._span < 0:
+            self._span = self.W + int(np.ceil(10.0 * self.cfg.dhat_filter_tau / dt))
+        to_next = (-self.ctrl.steps) % self.cfg.period  # steps until the next iteration
+        if to_next < self._span:
+            if self._pending is not None:
+                x_prev, u_prev, qd_prev = self._pending
+                acc = (qd - qd_prev) / dt if thdd is None else np.asarray(thdd, float)
+                dh = acc - u_prev
+                tf = self.cfg.dhat_filter_tau
+                if self._y is None or tf <= 0.0:
+                    self._y = dh
+                else:
+                    self._y = self._y + (dt / (tf + dt)) * (dh - self._y)
+                j = self.count % self.W
+                self.xbuf[:, j] = x_prev
+                self.dbuf[:, j] = self._y
+                self.count += 1
+        else:
+            self._y = None
+        if to_next <= self._span:
+            self._pending = (ev.x, ev.tau / M_ii, qd.copy())
+        else:
+            self._pending = None
+        if to_next == 0 and self.count >= self.W:
             return self.iterate(ev.x, M_ii)
         return None
 
-    def score(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Regularized LS score of candidates A (n, C, l, 5), b (n, C, l) on the window.
+    def score(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Regularized LS score (n, C) of candidates A (n, C, l, 5), b (n, C, l) on the window.
 
-        Features and normal-equation products in float32 (half the cost; the score is
-        stationary in beta, so it is insensitive to the solve's error), solve in float64.
-        Returns (score (n, C), H^T (n, C, l, W) float32, G + lam I (n, C, l, l) float64).
+        One Gram matrix per candidate of the augmented rows [H^T; y^T] (l + 1, W): its leading
+        block is H^T H, its last column H^T y and y.y. With the ridge on the leading block, the
+        square of the last diagonal entry of its Cholesky factor is the Schur complement
+        y.y - y^T H (H^T H + lam I)^-1 H^T y = W x score, so one batched Cholesky replaces the
+        solve. Features and Gram products in float32, y.y and the factorization in float64:
+        the score is then good to ~1e-3 relative when the fit is 1e4 x better than y.y, enough
+        to rank the swarm; :meth:`exact` re-scores the two candidates a decision rests on.
         """
-        Ht = self.ctrl.features.batch(self.xbuf, A, b)
-        lam = self.cfg.ridge * self.W
-        G = np.matmul(Ht, np.swapaxes(Ht, -1, -2)).astype(np.float64)
-        G += lam * self._eye
+        n, C = A.shape[:2]
+        nl, W = self.l, self.W
+        Ha, G32, G = self._buffers(C)
+        self.ctrl.features.batch_into(self.xbuf, A, b, Ha[:, :, :nl])
         y = self.dbuf
-        rhs = np.matmul(Ht, y.astype(np.float32)[:, None, :, None]).astype(np.float64)
+        Ha[:, :, nl] = y[:, None, :]
+        np.matmul(Ha, np.swapaxes(Ha, -1, -2), out=G32)
+        G[...] = G32
+        G[..., self._diag, self._diag] += self.cfg.ridge * W
+        G[..., nl, nl] = np.einsum("nw,nw->n", y, y)[:, None]
+        try:
+            return np.linalg.cholesky(G)[..., nl, nl] ** 2 / W
+        except np.linalg.LinAlgError:  # a candidate fits to round-off: take the long way
+            rhs = G[..., :nl, nl : nl + 1]
+            beta = np.linalg.solve(G[..., :nl, :nl], rhs)
+            return (G[..., nl, nl] - np.einsum("ncl,ncl->nc", rhs[..., 0], beta[..., 0])) / W
+
+    def _buffers(self, C: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Work arrays of :meth:`score`, kept: fresh multi-MB arrays each iteration cost as
+        much again in page faults as the arithmetic."""
+        if self._work is None or self._work[0].shape[1] != C:
+            n, k, W = self.n, self.l + 1, self.W
+            self._work = (
+                np.empty((n, C, k, W), dtype=np.float32),
+                np.empty((n, C, k, k), dtype=np.float32),
+                np.empty((n, C, k, k), dtype=np.float64),
+            )
+        return self._work
+
+    def exact(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Float64 score of a few candidates A (n, k, l, 5), b (n, k, l) per joint.
+
+        Returns (score (n, k), H (n, k, W, l), H^T H + lam I (n, k, l, l)), the latter two for
+        the carry-over of beta at adoption.
+        """
+        Ht = self.ctrl.features.batch(self.xbuf, A, b, dtype=np.float64)  # (n, k, l, W)
+        G = np.matmul(Ht, np.swapaxes(Ht, -1, -2))
+        G[..., self._diag, self._diag] += self.cfg.ridge * self.W
+        y = self.dbuf
+        rhs = np.matmul(Ht, y[:, None, :, None])
         beta = np.linalg.solve(G, rhs)
         yy = np.einsum("nw,nw->n", y, y)[:, None]
         obj = (yy - np.einsum("ncl,ncl->nc", rhs[..., 0], beta[..., 0])) / self.W
-        return obj, Ht, G
+        return obj, np.swapaxes(Ht, -1, -2), G
 
     def iterate(self, x_now: np.ndarray, M_ii: np.ndarray) -> PSOEvent:
-        """One PSO iteration for all joints: score, tell, maybe adopt (with beta carry-over)."""
+        """One PSO iteration for all joints: score, tell, maybe adopt (with beta carry-over).
+
+        The swarm is told the float32 scores; the decision compares the float64 scores of the
+        features in use and of the best candidate.
+        """
         feats = self.ctrl.features
         sw = self.swarm
         m, n = sw.m, self.n
@@ -469,14 +606,16 @@ class PSOELM:
             parts.append(sw.pbest)
         P = np.concatenate(parts, axis=1)  # (n, C, dim)
         A, b = feats.unflatten(P)
-        obj, H, G = self.score(A, b)
+        obj = self.score(A, b)
         sw.tell(obj[:, :m], obj[:, m + 1 :] if self.cfg.refresh_pbest else None)
         cand = np.concatenate([obj[:, :m], obj[:, m + 1 :]], axis=1)
         cidx = np.argmin(cand, axis=1)
         cidx = np.where(cidx < m, cidx, cidx + 1)  # index into P / obj
         ar = np.arange(n)
-        best = obj[ar, cidx]
-        cur = obj[:, m]
+        pick = np.stack([np.full(n, m), cidx], axis=1)  # (n, 2): in use, best candidate
+        A2, b2 = A[ar[:, None], pick], b[ar[:, None], pick]
+        obj2, H, G = self.exact(A2, b2)
+        cur, best = obj2[:, 0], obj2[:, 1]
         adopt = best < (1.0 - self.cfg.margin) * cur
         jump = np.zeros(n)
         mism = np.zeros(n)
@@ -484,11 +623,10 @@ class PSOELM:
             beta = self.ctrl.beta
             h_old_now = feats(x_now)
             for i in np.flatnonzero(adopt):
-                Hn = H[i, cidx[i]].T.astype(np.float64)  # (W, l)
-                Ho = H[i, m].T.astype(np.float64)
+                Hn, Ho = H[i, 1], H[i, 0]  # (W, l)
                 y_old = Ho @ beta[i]
-                bn = np.linalg.solve(G[i, cidx[i]], Hn.T @ y_old)
-                feats.set_features(A[i, cidx[i]], b[i, cidx[i]], joint=i)
+                bn = np.linalg.solve(G[i, 1], Hn.T @ y_old)
+                feats.set_features(A2[i, 1], b2[i, 1], joint=i)
                 hn = feats(x_now)[i]
                 target = h_old_now[i] @ beta[i]
                 bn = bn + hn * ((target - hn @ bn) / (hn @ hn))

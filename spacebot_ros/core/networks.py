@@ -51,7 +51,12 @@ def input_scale(mode: str = "scaled", scale: Sequence[float] | None = None) -> n
 
 
 class _RandomFeatures:
-    """Shared storage of A (n, l, 5) and b (n, l), with the input scale folded into A."""
+    """Shared storage of A (n, l, 5) and b (n, l), with the input scale folded into A.
+
+    Hot path: the activation argument is z = W [x; 1] with one (n, l, 6) weight array W that
+    folds in the input scale, the bias and (RBF) the centre and width, so the per-step cost is
+    one batched matmul and the activation. :meth:`hidden` takes the augmented input.
+    """
 
     kind = "base"
 
@@ -66,7 +71,8 @@ class _RandomFeatures:
         self._inv_scale = 1.0 / self.scale
         self.A = np.empty((self.n, self.l, N_INPUTS))
         self.b = np.empty((self.n, self.l))
-        self._As = np.empty_like(self.A)  # A / scale, used on the hot path
+        self._W = np.empty((self.n, self.l, N_INPUTS + 1))  # z = W [x; 1], the hot path
+        self._ones = np.ones((self.n, 1))
         self.set_features(A, b)
 
     def set_features(self, A: np.ndarray, b: np.ndarray, joint: int | None = None) -> None:
@@ -80,7 +86,7 @@ class _RandomFeatures:
                 )
             self.A[...] = A
             self.b[...] = b
-            self._As[...] = A * self._inv_scale
+            self._W[...] = self._effective(A[None], b[None], slice(None))[0]
         else:
             if A.shape != self.A.shape[1:] or b.shape != self.b.shape[1:]:
                 raise ValueError(
@@ -88,7 +94,16 @@ class _RandomFeatures:
                 )
             self.A[joint] = A
             self.b[joint] = b
-            self._As[joint] = A * self._inv_scale
+            self._W[joint] = self._effective(A[None, None], b[None, None], joint)[0, 0]
+
+    def _effective(
+        self, A: np.ndarray, b: np.ndarray, joints: slice | int, dtype: type = np.float64
+    ) -> np.ndarray:
+        """W of z = W [x; 1] for A (..., l, 5), b (..., l) of ``joints`` -> (..., l, 6)."""
+        W = np.empty((*b.shape, N_INPUTS + 1), dtype=dtype)
+        W[..., :N_INPUTS] = A * self._inv_scale
+        W[..., N_INPUTS] = b
+        return W
 
     def params(self) -> np.ndarray:
         """Flattened (A_i, b_i) per joint, shape (n, l*5 + l): the PSO particle layout (Eq. 27)."""
@@ -101,14 +116,16 @@ class _RandomFeatures:
 
     def pre_activation(self, x: np.ndarray) -> np.ndarray:
         """Eq. (23): f_i = A_i x_s,i + b_i for x (n, 5) -> (n, l)."""
-        return np.matmul(self._As, x[:, :, None])[:, :, 0] + self.b
+        return np.matmul(self.A * self._inv_scale, x[:, :, None])[:, :, 0] + self.b
 
-    def _activate(self, f: np.ndarray) -> np.ndarray:
+    def hidden(self, xa: np.ndarray) -> np.ndarray:
+        """Hidden-layer output (n, l, 1) for augmented inputs xa = [x; 1] of shape (n, 6, 1)."""
         raise NotImplementedError
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Hidden-layer output h (n, l) for the inputs x (n, 5) of all joints (Eq. 24)."""
-        return self._activate(self.pre_activation(x))
+        xa = np.concatenate((np.asarray(x, float), self._ones), axis=1)
+        return self.hidden(xa[:, :, None])[:, :, 0]
 
     def batch(
         self, X: np.ndarray, A: np.ndarray, b: np.ndarray, dtype: type = np.float32
@@ -120,12 +137,24 @@ class _RandomFeatures:
         Computed in float32 by default: scoring tolerates it and it halves the cost.
         """
         n, C = A.shape[:2]
-        Xs = np.ascontiguousarray((X * self._inv_scale).transpose(0, 2, 1), dtype=dtype)
-        Ft = np.matmul(A.reshape(n, C * self.l, N_INPUTS).astype(dtype), Xs)  # (n, C*l, W)
-        Ft += b.reshape(n, C * self.l, 1).astype(dtype)
-        return self._activate_t(Ft.reshape(n, C, self.l, -1))
+        out = np.empty((n, C, self.l, X.shape[1]), dtype=dtype)
+        self.batch_into(X, A, b, out)
+        return out
 
-    def _activate_t(self, Ft: np.ndarray) -> np.ndarray:
+    def batch_into(self, X: np.ndarray, A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`batch` written into ``out`` (n, C, l, W), which may be a strided view."""
+        n, W = X.shape[:2]
+        dtype = out.dtype
+        Xa = np.empty((n, 1, N_INPUTS + 1, W), dtype=dtype)
+        Xa[:, 0, :N_INPUTS] = X.transpose(0, 2, 1)
+        Xa[:, 0, N_INPUTS] = 1.0
+        np.matmul(self._effective_batch(A, b, dtype), Xa, out=out)
+        self._activate_t(out)
+
+    def _effective_batch(self, A: np.ndarray, b: np.ndarray, dtype: type) -> np.ndarray:
+        return self._effective(A, b, slice(None), dtype)
+
+    def _activate_t(self, Ft: np.ndarray) -> None:
         raise NotImplementedError
 
 
@@ -155,16 +184,19 @@ class ELMFeatures(_RandomFeatures):
             n_joints, n_hidden, A, b, input_scale() if scale is None else np.asarray(scale)
         )
 
-    def _activate(self, f: np.ndarray) -> np.ndarray:
-        return expit(f)
+    def hidden(self, xa: np.ndarray) -> np.ndarray:
+        return expit(np.matmul(self._W, xa))
 
-    def _activate_t(self, Ft: np.ndarray) -> np.ndarray:
-        # sigmoid(f) = (1 + tanh(f/2)) / 2, in place: tanh is ~3x cheaper than exp here.
-        Ft *= 0.5
+    def _effective_batch(self, A: np.ndarray, b: np.ndarray, dtype: type) -> np.ndarray:
+        W = self._effective(A, b, slice(None), dtype)
+        W *= 0.5  # sigmoid(z) = (1 + tanh(z/2)) / 2: the halving folded into the weights
+        return W
+
+    def _activate_t(self, Ft: np.ndarray) -> None:
+        # in place on z/2: tanh is ~3x cheaper than exp here.
         np.tanh(Ft, out=Ft)
         Ft *= 0.5
         Ft += 0.5
-        return Ft
 
 
 class RBFFeatures(_RandomFeatures):
@@ -176,7 +208,8 @@ class RBFFeatures(_RandomFeatures):
     A_j ~ U(-1, 1) as for the ELM), with bias b_j ~ U(0, 1), centre c_j ~ U(-1, 1) and width
     sigma_j ~ U(0, 1). The denominator is (2 sigma)^2 = 4 sigma^2 exactly as printed (not the
     usual 2 sigma^2). sigma is floored at ``sigma_min`` (default 0.05): narrower nodes are
-    numerically dead spikes; ``sigma_min=0`` keeps the raw draw.
+    numerically dead spikes; ``sigma_min=0`` keeps the raw draw. On the hot path the centre and
+    width are folded into the weights: z = (f - c) / (2 sigma) = W [x; 1], h = exp(-z^2).
     """
 
     kind = "rbf"
@@ -201,15 +234,33 @@ class RBFFeatures(_RandomFeatures):
             n_joints, n_hidden, A, b, input_scale() if scale is None else np.asarray(scale)
         )
 
-    def _activate(self, f: np.ndarray) -> np.ndarray:
-        z = (f - self.centre) * self._inv_width
-        return np.exp(-(z * z))
+    def _effective(
+        self, A: np.ndarray, b: np.ndarray, joints: slice | int, dtype: type = np.float64
+    ) -> np.ndarray:
+        iw = self._inv_width[joints]
+        W = np.empty((*b.shape, N_INPUTS + 1), dtype=dtype)
+        W[..., :N_INPUTS] = A * self._inv_scale * iw[..., None]
+        W[..., N_INPUTS] = (b - self.centre[joints]) * iw
+        return W
 
-    def _activate_t(self, Ft: np.ndarray) -> np.ndarray:
-        c = self.centre[:, None, :, None].astype(Ft.dtype)
-        w = self._inv_width[:, None, :, None].astype(Ft.dtype)
-        z = (Ft - c) * w
-        return np.exp(-(z * z))
+    def _effective_batch(self, A: np.ndarray, b: np.ndarray, dtype: type) -> np.ndarray:
+        # candidates (n, C, l): centre and width per joint broadcast over C
+        iw = self._inv_width[:, None]
+        W = np.empty((*b.shape, N_INPUTS + 1), dtype=dtype)
+        W[..., :N_INPUTS] = A * self._inv_scale * iw[..., None]
+        W[..., N_INPUTS] = (b - self.centre[:, None]) * iw
+        return W
+
+    def hidden(self, xa: np.ndarray) -> np.ndarray:
+        z = np.matmul(self._W, xa)
+        z *= z
+        np.negative(z, out=z)
+        return np.exp(z, out=z)
+
+    def _activate_t(self, Ft: np.ndarray) -> None:
+        Ft *= Ft
+        np.negative(Ft, out=Ft)
+        np.exp(Ft, out=Ft)
 
 
 def make_features(

@@ -10,36 +10,83 @@ from spacebot_ros.params.spec import ParamSpec, _b, _d, _da, _i, _s
 LINKS = "robot.links.mass"
 
 CONTROLLER_PARAMS: dict[str, ParamSpec] = {
-    "scheme": _s("pd", "Joint controller: pd is a plain PD hold (baseline); s0_pd .. s4_pso_elm "
-                 "are the paper's schemes (Section 6)",
-                 ("pd", "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm")),
-    "pd.kp": _da([400.0] * 4, "Plain PD stiffness per joint (N m/rad), scheme pd", 0.0, 1e7,
-                 True, length_of=LINKS),
-    "pd.kd": _da([80.0] * 4, "Plain PD damping per joint (N m s/rad), scheme pd", 0.0, 1e6,
-                 True, length_of=LINKS),
-    "torque_limit": _da([200.0] * 4, "Joint torque saturation (N m); saturation is counted",
-                        0.0, 1e6, True, length_of=LINKS),
-    "mii": _s("effective", "Nominal axis inertia M_ii: effective = 1/(M^-1)_ii, diagonal = "
-              "diag of the free-floating joint inertia", ("effective", "diagonal")),
-    "gains.K": _da([250.0] * 4, "K of tau_PD = qdd_r - K r (1/s), Table 2", 0.0, 1e5, True,
-                   length_of=LINKS),
-    "gains.Lambda": _da([2.0] * 4, "Lambda of r = ed + Lambda e (1/s), Table 2", 0.0, 1e4, True,
-                        length_of=LINKS),
-    "use_qdd_d": _b(False, "Feed qdd_d forward and into the ELM input (off: under Eq. 19 it "
-                    "carries the measured acceleration, spec section 4)"),
-    "adaptive.gamma": _d(50.0, "Adaptation gain gamma of Eq. (26) (on scaled features)", 0.0,
-                         1e6, True),
+    "scheme": _s(
+        "pd",
+        "Joint controller: pd is a plain PD hold (baseline); s0_pd .. s4_pso_elm "
+        "are the paper's schemes (Section 6)",
+        ("pd", "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm"),
+    ),
+    "pd.kp": _da(
+        [400.0] * 4,
+        "Plain PD stiffness per joint (N m/rad), scheme pd",
+        0.0,
+        1e7,
+        True,
+        length_of=LINKS,
+    ),
+    "pd.kd": _da(
+        [80.0] * 4,
+        "Plain PD damping per joint (N m s/rad), scheme pd",
+        0.0,
+        1e6,
+        True,
+        length_of=LINKS,
+    ),
+    "torque_limit": _da(
+        [200.0] * 4,
+        "Joint torque saturation (N m); saturation is counted",
+        0.0,
+        1e6,
+        True,
+        length_of=LINKS,
+    ),
+    "mii": _s(
+        "effective",
+        "Nominal axis inertia M_ii: effective = 1/(M^-1)_ii, diagonal = "
+        "diag of the free-floating joint inertia",
+        ("effective", "diagonal"),
+    ),
+    "gains.K": _da(
+        [250.0] * 4, "K of tau_PD = qdd_r - K r (1/s), Table 2", 0.0, 1e5, True, length_of=LINKS
+    ),
+    "gains.Lambda": _da(
+        [2.0] * 4, "Lambda of r = ed + Lambda e (1/s), Table 2", 0.0, 1e4, True, length_of=LINKS
+    ),
+    "use_qdd_d": _b(
+        False,
+        "Feed qdd_d forward and into the ELM input (off: under Eq. 19 it "
+        "carries the measured acceleration, spec section 4)",
+    ),
+    "adaptive.gamma": _d(
+        50.0, "Adaptation gain gamma of Eq. (26) (on scaled features)", 0.0, 1e6, True
+    ),
+    "adaptive.leakage": _d(
+        0.0,
+        "sigma-modification: beta_dot = gamma h r - leakage beta (1/s); 0 = the paper's Eq. (26)",
+        0.0,
+        1e4,
+    ),
     "adaptive.hidden_nodes": _i(60, "Hidden nodes l of the ELM/RBF network, Table 2", 1, 1000),
-    "adaptive.input_scaling": _s("scaled", "scaled: x / documented scale; raw: the paper's "
-                                 "unscaled inputs", ("scaled", "raw")),
-    "robust.kind": _s("boundary", "Robust term: boundary = -E_max sat(r/phi); sign = the "
-                      "paper's -E_max sign(r)", ("boundary", "sign")),
-    "robust.E_max": _da([2.0] * 4, "E_max = epsilon_i of Eq. (30) (rad/s^2), Table 2", 0.0,
-                        1e5, length_of=LINKS),
+    "adaptive.input_scaling": _s(
+        "scaled",
+        "scaled: x / documented scale; raw: the paper's unscaled inputs",
+        ("scaled", "raw"),
+    ),
+    "robust.kind": _s(
+        "boundary",
+        "Robust term: boundary = -E_max sat(r/phi); sign = the paper's -E_max sign(r)",
+        ("boundary", "sign"),
+    ),
+    "robust.E_max": _da(
+        [2.0] * 4, "E_max = epsilon_i of Eq. (30) (rad/s^2), Table 2", 0.0, 1e5, length_of=LINKS
+    ),
     "robust.phi": _d(0.05, "Boundary-layer width phi on r (rad/s)", 0.0, 10.0, True),
     "seed": _i(0, "Seed of the network features and the swarm", 0, 2**31 - 1),
-    "pso.preset": _s("default", "PSO constants: default (constriction) or paper (w = 2, "
-                     "c1 = c2 = 0.2)", ("default", "paper")),
+    "pso.preset": _s(
+        "default",
+        "PSO constants: default (constriction) or paper (w = 2, c1 = c2 = 0.2)",
+        ("default", "paper"),
+    ),
     "pso.particles": _i(20, "Particles per joint m, Table 2", 2, 1000),
     "pso.period": _i(200, "Control steps between PSO iterations", 1, 10**6),
     "pso.window": _i(150, "Samples in the scoring window (must exceed hidden_nodes)", 2, 10**6),

@@ -42,6 +42,10 @@ class ConfigError(ValueError):
         self.problems = list(problems)
         super().__init__("invalid parameters:\n  " + "\n  ".join(self.problems))
 
+    def __reduce__(self):
+        # Survive pickling (process pools): rebuild from the list, not the joined message.
+        return (ConfigError, (self.problems,))
+
 
 class _UniqueKeyLoader(yaml.SafeLoader):
     """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
@@ -291,7 +295,8 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
                         f"{[lo, hi]!r}: start must be before end")
     planner = values["planner"]
     window_s = planner["identifier.window"] * shared["run.dt"]
-    if planner["identifier.kind"] == "sw_rls" and window_s > shared["run.duration"]:
+    identifies = planner["kind"] == "arns" and planner["reading"] in ("theta", "payload")
+    if identifies and planner["identifier.kind"] == "sw_rls" and window_s > shared["run.duration"]:
         problems.append(
             f"{src('planner', 'identifier.window')}: planner.identifier.window = "
             f"{planner['identifier.window']!r} samples ({window_s:g} s) is longer than the run; "

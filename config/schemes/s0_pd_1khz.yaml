@@ -1,0 +1,35 @@
+# S0: PD only, tau = M_ii (qdd_r - K r) (our baseline, not in the paper);
+# the 1 kHz digital loop: torque held over each 1 ms step (what the node graph runs).
+# Layer over the scenario: spacebot sim -p config/default.yaml [-p <planner file>] \
+#     -p config/schemes/s0_pd_1khz.yaml
+# Only controller and coupling keys: the planner and the plant come from the files below.
+# K = 400: the largest round K with a stated margin. Measured on the paper scenario
+# (40 s, disturbance on): S3 is stable at K = 550 and unstable at K = 600 (S0 PD only
+# stays stable to K >= 700; the network's dependence on e, ed adds loop gain). K = 400
+# is 1.5x below the first unstable K (3.5 dB); theory: zoh needs K * lambda_max * dt < 2
+# with lambda_max = 2.7 (effective M_ii), K < 740 for the PD part alone.
+/**:
+  ros__parameters:
+    run:
+      name: s0_pd_1khz
+      coupling: zoh
+
+plant:
+  ros__parameters:
+    integrator:
+      substeps: 1
+
+controller:
+  ros__parameters:
+    scheme: s0_pd
+    # M_ii from the nominal model: 1 / (M_nom^-1)_ii (spec section 5)
+    mii: effective
+    gains:
+      K: [400.0, 400.0, 400.0, 400.0]
+      Lambda: [2.0, 2.0, 2.0, 2.0]
+    # the planner's low-passed qdd_d (planner qdd.mode: filtered) is fed forward and into
+    # the network input; with qdd.mode raw this must be false (spec section 4 pitfall)
+    use_qdd_d: true
+    # N m; only the first ~0.1 s (qdot_d(0) != thetadot(0)) reaches it on the paper scenario
+    torque_limit: [500.0, 500.0, 500.0, 500.0]
+    seed: 0
