@@ -174,7 +174,7 @@ def test_after_a_capture_windowed_and_forgetting_beat_rls_in_the_payload_reading
 
 
 def test_best_configuration_meets_the_goal_of_0_05_deg_s(closed_loop):
-    """Eq. (19) on the nominal model (the best measured, docs/method_planner.md)."""
+    """Eq. (19) on the nominal model (the best measured, docs/method.md §3)."""
     assert closed_loop[("paper", "eq19_nominal")]["omega0_mean_abs_deg_s"] <= 0.05
 
 

@@ -16,7 +16,7 @@ and every joint's RMS error over 1-2 s is below 1.5 deg (measured <= 0.84). lamb
 along each run from the plant's true model (the test may look at the truth; the controller never
 does).
 
-What holds (measured, docs/method_controller.md): with the diagonal M_ii (lambda ~ 20 here)
+What holds (measured, docs/method.md §4): with the diagonal M_ii (lambda ~ 20 here)
 K = 500 diverges at 1 kHz within milliseconds and in RK4 with one substep, and is stable with
 6 substeps; with the effective M_ii (lambda ~ 2.4) K = 500 is stable even at 1 kHz, K = 1000
 is not. So "K = 500 needs the continuous coupling" is true for the diagonal M_ii only.

@@ -8,7 +8,7 @@ no torque reaches the 500 N m limit, i.e. all saturated joint-steps fall in that
 the tracking error and the spacecraft rate stay bounded over the paper's 5-40 s window. The
 bounds are loose on purpose (a diverging run breaks them by 10x: unstable K saturates 30-40 %
 of the joint-steps and reaches errors of 10-100 deg); the tight numbers are in
-docs/method_controller.md.
+docs/method.md §4.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ scenario in the in-process simulator, in both settings:
 * ``paper`` - the continuous-time law evaluated inside the integrator, K = 500 (Table 2): the
   setting the paper's Simulink run most likely had;
 * ``1khz`` - the 1 kHz zero-order-hold loop the node graph runs, at the largest K that is
-  stable with a margin (docs/method_controller.md, K study).
+  stable with a margin (docs/method.md §4, K study).
 
 Each run writes one bag under ``--bag-root`` and gives the paper's Tables 3-6 (5-40 s): mean and
 mean-square (RMS) of each joint's tracking error in degrees, mean and mean-square of the
@@ -19,7 +19,7 @@ The scenario is whatever the parameter files say: ``--scenario FILE`` (repeatabl
 payload). When the files still select the ``hold`` planner (no reactionless planner configured),
 the same planner is selected by :data:`FALLBACK_PLANNER`, and the run says so. The paper's own
 reading (SW-RLS on Theta, ``config/planner_arns_theta.yaml``) is one ``--scenario`` away; with it
-S1-S4 saturate or diverge at 1 kHz (docs/method_controller.md, "Scenario").
+S1-S4 saturate or diverge at 1 kHz (docs/method.md §4, "Scenario").
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ Qdot = M_ii (-K r^2 + r eps - E_max r sat(r/phi)) <= -M_ii K r^2 whenever |r| >=
 (Eq. 34), and Qdot <= M_ii phi max|eps| inside the layer. The leakage sigma (0 = the paper)
 adds -(M_ii sigma / gamma) (beta_hat - beta*).beta_hat: bounded instead of asymptotic, and it is
 what keeps the four laws from drifting against each other through the arm's coupling, which the
-argument above (D'_i exogenous) ignores; docs/method_controller.md has the derivation and data.
+argument above (D'_i exogenous) ignores; docs/method.md §4 has the derivation and data.
 
 Gains K, Lambda, gamma, E_max act on accelerations (the bracket of Eq. 20 is in rad/s^2);
 the torques reported (tau_pd, tau_a, tau_r) are M_ii times them, in N m, and sum to the
