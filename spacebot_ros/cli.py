@@ -68,6 +68,16 @@ def format_summary(result: Any) -> str:
     lo, hi = m["window_s"]
     err = m["tracking_error_deg"]
     om = m["omega0_deg_s"]
+    head = [
+        f"run        : {result.bag or '(no bag written)'}",
+        f"simulated  : {result.sim_time:.3f} s in {result.steps} steps, wall {result.wall_time:.2f}"
+        f" s ({result.real_time_factor:.1f}x real time)",
+    ]
+    if err["count"] == 0:
+        return "\n".join(head + [
+            f"metrics    : the window {lo:g}-{hi:g} s holds no sample of this "
+            f"{result.sim_time:g} s run (set run.metrics_window)",
+            f"  base attitude drift: {m['alpha_drift_deg']:.3f} deg"])
     lines = [
         f"run        : {result.bag or '(no bag written)'}",
         f"simulated  : {result.sim_time:.3f} s in {result.steps} steps, wall {result.wall_time:.2f}"
