@@ -88,3 +88,22 @@ def test_simulator_metrics_match_the_recorded_signals(default_params, tmp_path):
                 omega.append(reader.deserialize(raw, c.msgtype).twist.angular.z)
     rms = np.degrees(np.sqrt(np.mean(np.square(omega))))
     assert abs(result.metrics["omega0_deg_s"]["rms"][0] - rms) < 1e-9
+
+
+def test_fast_bag_write_is_byte_identical_to_rosbags(tmp_path):
+    from spacebot_ros.bag.topics import TopicSpec
+    from spacebot_ros.bag.writer import RunBag
+
+    specs = [TopicSpec("/a", "std_msgs/msg/String"), TopicSpec("/b", "std_msgs/msg/String")]
+    files = []
+    for fast in (True, False):
+        bag = RunBag(tmp_path / f"fast{int(fast)}" / "bag", encode.TYPESTORE)
+        assert bag._fast  # the pinned rosbags takes the fast path
+        bag._fast = fast
+        for spec in specs:
+            bag.add_topic(spec)
+        for k in range(3000):  # > 1 MiB: several chunks
+            bag.write(specs[k % 2].name, k * 1000, encode.string("x" * (k % 700)))
+        bag.close()
+        files.append((tmp_path / f"fast{int(fast)}" / "bag" / "bag.mcap").read_bytes())
+    assert files[0] == files[1]

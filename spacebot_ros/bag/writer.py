@@ -8,12 +8,18 @@ from __future__ import annotations
 
 import datetime as _dt
 import re
+import struct
+from importlib.metadata import version
 from pathlib import Path
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys.store import Typestore
 
 from spacebot_ros.bag.topics import RUN_INFO_KEY, TopicSpec, bag_qos
+
+_ROSBAGS_VERSION = version("rosbags")
+# MCAP Message record: opcode, record length, channel id, sequence, log time, publish time.
+_MSG_HEAD = struct.Struct("<BQHIQQ")
 
 
 def new_run_dir(root: str | Path, name: str, kind: str) -> Path:
@@ -40,6 +46,9 @@ class RunBag:
         self.writer.open()
         self.connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
+        self._storage = self.writer.storage
+        self._fast = (_ROSBAGS_VERSION == "0.11.9" and type(self._storage).__name__ == "McapWriter"
+                      and self.writer.compression_mode.name == "NONE")
 
     def add_topic(self, spec: TopicSpec, msgdef: str | None = None,
                   rihs01: str | None = None) -> None:
@@ -50,8 +59,37 @@ class RunBag:
         self.counts[spec.name] = 0
 
     def write(self, topic: str, t_ns: int, data: bytes) -> None:
-        self.writer.write(self.connections[topic], t_ns, data)
+        conn = self.connections[topic]
+        if self._fast:
+            self._fast_write(conn, t_ns, data)
+        else:
+            self.writer.write(conn, t_ns, data)
         self.counts[topic] += 1
+
+    def _fast_write(self, conn, t_ns: int, data: bytes) -> None:
+        """rosbags 0.11.9's McapWriter.write and Writer.write, without their per-call BytesIO
+        building and the linear connection search: ~2 us instead of ~15 us per message, which
+        is most of the simulator's cost at 1 kHz. The bytes written are the same
+        (``test_fast_bag_write_is_byte_identical``); any other rosbags version takes the
+        public path."""
+        storage = self._storage
+        if t_ns < storage.message_start_time:
+            storage.message_start_time = t_ns
+        if t_ns > storage.message_end_time:
+            storage.message_end_time = t_ns
+        storage.channel_stats[conn.id] += 1
+        chunk = storage.chunk
+        if t_ns < chunk.message_start_time:
+            chunk.message_start_time = t_ns
+        if t_ns > chunk.message_end_time:
+            chunk.message_end_time = t_ns
+        bio = chunk.bio
+        chunk.msgs[conn.id].append((t_ns, bio.tell()))
+        bio.write(_MSG_HEAD.pack(0x05, 22 + len(data), conn.id, 0, t_ns, t_ns))
+        bio.write(data)
+        self.writer.counts[conn.id] += 1
+        if bio.tell() > 2**20:
+            storage.close_chunk()
 
     def set_run_info(self, json_text: str) -> None:
         """Run metadata (configuration, revision, seed, mode) for metadata.yaml's custom_data."""
