@@ -87,7 +87,12 @@ class RunBag:
         chunk.msgs[conn.id].append((t_ns, bio.tell()))
         bio.write(_MSG_HEAD.pack(0x05, 22 + len(data), conn.id, 0, t_ns, t_ns))
         bio.write(data)
-        self.writer.counts[conn.id] += 1
+        writer = self.writer
+        writer.counts[conn.id] += 1
+        if t_ns < writer.min_timestamp:
+            writer.min_timestamp = t_ns
+        if t_ns > writer.max_timestamp:
+            writer.max_timestamp = t_ns
         if bio.tell() > 2**20:
             storage.close_chunk()
 
