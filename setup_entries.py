@@ -7,4 +7,12 @@ CONSOLE = {
     "spacebot": "spacebot_ros.cli:spacebot_entry",
     "spacebot-sim": "spacebot_ros.cli:sim_entry",
     "spacebot-analyze": "spacebot_ros.cli:analyze_entry",
+    "spacebot-plan-compare": "spacebot_ros.cli:plan_compare_entry",
+    "spacebot-compare": "spacebot_ros.cli:compare_entry",
+    # The node graph (docs/graph.md): the launcher and one process per node.
+    "spacebot-bringup": "spacebot_ros.bringup:entry",
+    "spacebot-plant": "spacebot_ros.nodes.plant:entry",
+    "spacebot-planner": "spacebot_ros.nodes.planner:entry",
+    "spacebot-controller": "spacebot_ros.nodes.controller:entry",
+    "spacebot-recorder": "spacebot_ros.nodes.recorder:entry",
 }

@@ -1,9 +1,21 @@
 """Topic names, types and QoS of the bench (spec section 6): one table for nodes and bags.
 
-QoS: the 1 kHz loop topics are RELIABLE / KEEP_LAST(depth) / VOLATILE. Reliable, because
-lockstep waits for every message and the recorder must lose none; volatile, because a late
-joiner has no use for old samples. ``run_info`` is TRANSIENT_LOCAL so a recorder that starts
-after the planner still receives the run's configuration.
+QoS (docs/graph.md explains each choice):
+
+* The 1 kHz loop topics are published RELIABLE / KEEP_LAST(``LOOP_DEPTH``) / VOLATILE.
+  Reliable, because lockstep waits for every message and the recorder must lose none;
+  volatile, because a late joiner has no use for old samples; the writer's depth is the
+  retransmission window (1 s at 1 kHz), far above what a reader on this host ever lags at the
+  transport level.
+* Loop subscribers (plant, planner, controller) take them RELIABLE / KEEP_LAST(1): a newer
+  state or command replaces one not yet taken, which is the zero-order hold of a digital loop
+  in realtime mode; in lockstep there is never more than one message in flight per topic.
+* The recorder takes every topic RELIABLE / KEEP_LAST(recorder.queue_depth), deep enough to
+  absorb any backlog of a run, so it loses nothing even when it falls behind the loop.
+* ``run_info`` is TRANSIENT_LOCAL (latched): a consumer that joins late still gets the run's
+  configuration. ``/diagnostics`` is RELIABLE / KEEP_LAST(10): 1 Hz status, no backlog.
+* ``/clock`` is published RELIABLE like the loop topics; rclpy's sim-time subscribers take it
+  BEST_EFFORT / KEEP_LAST(1), which a reliable writer serves.
 """
 
 from __future__ import annotations
@@ -22,26 +34,73 @@ from rosbags.interfaces import (
 
 @dataclass(frozen=True)
 class TopicSpec:
-    name: str
+    name: str  # default name; nodes read the actual one from their topics.<key> parameter
     msgtype: str
     per_step: bool = True  # one message per control step
     transient_local: bool = False
+    lockstep_only: bool = False  # published only in lockstep mode (/clock)
+    depth: int | None = None  # publisher history depth; None: LOOP_DEPTH
+    stamp: str = "header"  # where the step time is: "header" (first field), "label", "none"
 
 
 LOOP_DEPTH = 1000
+DIAGNOSTICS_DEPTH = 10
 
-TOPICS: dict[str, TopicSpec] = {
+GRAPH_TOPICS: dict[str, TopicSpec] = {
     "joint_states": TopicSpec("/spacebot/joint_states", "sensor_msgs/msg/JointState"),
     "base_twist": TopicSpec("/spacebot/base_twist", "geometry_msgs/msg/TwistStamped"),
     "base_pose": TopicSpec("/spacebot/base_pose", "geometry_msgs/msg/PoseStamped"),
     "reference": TopicSpec("/spacebot/reference", "trajectory_msgs/msg/JointTrajectory"),
-    "torque_cmd": TopicSpec("/spacebot/torque_cmd", "std_msgs/msg/Float64MultiArray"),
-    "run_info": TopicSpec("/spacebot/run_info", "std_msgs/msg/String", per_step=False,
-                          transient_local=True),
+    # Float64MultiArray has no header: the controller names the state it answers in the
+    # label of the layout's single dimension (docs/graph.md, "Matching torque to state").
+    "torque_cmd": TopicSpec(
+        "/spacebot/torque_cmd", "std_msgs/msg/Float64MultiArray", stamp="label"
+    ),
+    "run_info": TopicSpec(
+        "/spacebot/run_info",
+        "std_msgs/msg/String",
+        per_step=False,
+        transient_local=True,
+        depth=1,
+        stamp="none",
+    ),
+    # rosgraph_msgs/Clock starts with its time, so "header" parsing reads it as well.
+    "clock": TopicSpec("/clock", "rosgraph_msgs/msg/Clock", lockstep_only=True),
+    "momentum": TopicSpec("/spacebot/momentum", "spacebot_msgs/msg/Momentum"),
+    "controller_terms": TopicSpec(
+        "/spacebot/controller_terms", "spacebot_msgs/msg/ControllerTerms"
+    ),
+    # Published only when the planner / controller offers them (hold and pd do not).
+    "identifier_state": TopicSpec(
+        "/spacebot/identifier_state", "spacebot_msgs/msg/IdentifierState", per_step=False
+    ),
+    "pso_state": TopicSpec("/spacebot/pso_state", "spacebot_msgs/msg/PsoState", per_step=False),
+    "diagnostics": TopicSpec(
+        "/diagnostics",
+        "diagnostic_msgs/msg/DiagnosticArray",
+        per_step=False,
+        depth=DIAGNOSTICS_DEPTH,
+    ),
+}
+
+# STAGING: the simulator still records only these six; the lead switches TOPICS to GRAPH_TOPICS
+# when the simulator records the whole set (the graph uses GRAPH_TOPICS already).
+TOPICS: dict[str, TopicSpec] = {
+    k: GRAPH_TOPICS[k]
+    for k in ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd", "run_info")
 }
 
 RUN_INFO_KEY = "spacebot.run_info"
 """metadata.yaml custom_data key holding the run's JSON metadata (also on /spacebot/run_info)."""
+
+
+def publisher_depth(spec: TopicSpec) -> int:
+    return LOOP_DEPTH if spec.depth is None else spec.depth
+
+
+def topics_for_mode(mode: str) -> dict[str, TopicSpec]:
+    """The topics a run in ``mode`` ('lockstep', 'realtime' or 'sim') carries."""
+    return {k: s for k, s in GRAPH_TOPICS.items() if mode != "realtime" or not s.lockstep_only}
 
 
 def bag_qos(spec: TopicSpec) -> Qos:
@@ -49,7 +108,7 @@ def bag_qos(spec: TopicSpec) -> Qos:
     zero = QosTime(0, 0)
     return Qos(
         QosHistory.KEEP_LAST,
-        1 if spec.transient_local else LOOP_DEPTH,
+        publisher_depth(spec),
         QosReliability.RELIABLE,
         QosDurability.TRANSIENT_LOCAL if spec.transient_local else QosDurability.VOLATILE,
         zero,

@@ -1,4 +1,10 @@
-"""Parameters of the recorder node and of the node graph's timing."""
+"""Parameters of the recorder node and of the node graph's timing.
+
+``RECORDER_PARAMS`` is the recorder's section. ``GRAPH_PARAMS`` are read by every node of the
+graph (topic names of the interface package, what the graph holds, real-time priority,
+timeouts); they belong in the shared ``/**`` section: the nodes declare them from here when
+the shared schema does not list them yet (see ``spacebot_ros.nodes.common.node_schema``).
+"""
 
 from __future__ import annotations
 
@@ -8,4 +14,98 @@ LINKS = "robot.links.mass"
 
 RECORDER_PARAMS: dict[str, ParamSpec] = {
     "bag_root": _s("bags", "Directory under which run directories are created"),
+    "bag_dir": _s(
+        "",
+        "Exact run directory to create (must not exist); empty: a new "
+        "<bag_root>/<UTC time>-<run.name>-graph. bringup sets it",
+    ),
+    "run_info_file": _s(
+        "",
+        "JSON file with the run's metadata (bringup writes it); empty: "
+        "the recorder describes the run from its own parameters only",
+    ),
+    "queue_depth": _i(
+        100000,
+        "Depth of each recording subscription (KEEP_LAST): the backlog "
+        "the recorder can fall behind the loop without losing a message "
+        "(memory grows only with the actual backlog)",
+        1,
+        10_000_000,
+    ),
+    "poll_period": _d(
+        0.005,
+        "Seconds between two takes of everything that has arrived (the "
+        "recorder writes in batches: one wake-up per period, not per message)",
+        1e-4,
+        1.0,
+        True,
+    ),
+    "drain_quiet_time": _d(
+        0.3,
+        "When draining, seconds without a new message after the "
+        "per-step topics are complete before the bag is closed",
+        0.0,
+        60.0,
+    ),
+    "drain_timeout": _d(
+        10.0,
+        "When draining, give up (bag closed, counts short) after this "
+        "many seconds without any new message",
+        0.1,
+        3600.0,
+    ),
+}
+
+GRAPH_PARAMS: dict[str, ParamSpec] = {
+    # Topic names of the interface package (spacebot_msgs) and of diagnostics.
+    "topics.momentum": _s("/spacebot/momentum", "spacebot_msgs/Momentum, plant out"),
+    "topics.controller_terms": _s(
+        "/spacebot/controller_terms", "spacebot_msgs/ControllerTerms, controller out"
+    ),
+    "topics.identifier_state": _s(
+        "/spacebot/identifier_state", "spacebot_msgs/IdentifierState, planner out (if it offers)"
+    ),
+    "topics.pso_state": _s(
+        "/spacebot/pso_state", "spacebot_msgs/PsoState, controller out (if it offers)"
+    ),
+    "topics.diagnostics": _s("/diagnostics", "diagnostic_msgs/DiagnosticArray, every node, 1 Hz"),
+    # What the graph holds, so each node knows how many peers to wait for.
+    "graph.recorder": _b(
+        True,
+        "A recorder is part of the graph: publishers wait until it "
+        "has matched before the first step",
+    ),
+    "graph.sim_time": _s(
+        "stamps",
+        "Lockstep: how the nodes' ROS clocks follow simulated time. "
+        "stamps: each node sets its clock from the stamps of the states it "
+        "processes (the /clock values, without a second 1 kHz subscription per "
+        "node); clock: use_sim_time:=true, each node subscribes to /clock",
+        ("stamps", "clock"),
+    ),
+    "graph.rt_priority": _i(
+        0,
+        "SCHED_FIFO priority a loop node (plant, planner, controller) "
+        "takes for all its threads at start; 0: none. bringup sets it when allowed",
+        0,
+        99,
+    ),
+    "graph.start_delay": _d(
+        0.5,
+        "Plant started without bringup: seconds to wait after its own "
+        "endpoints matched before step 0 (lets the others match too)",
+        0.0,
+        60.0,
+    ),
+    "graph.ready_timeout": _d(
+        60.0, "Seconds a node waits for its peers to match before it gives up", 0.1, 3600.0
+    ),
+    "graph.stall_timeout": _d(
+        30.0,
+        "Lockstep: seconds the plant waits for a torque before it "
+        "gives up (a stalled graph, not a slow one: no deadline is "
+        "enforced on any step); 0: wait forever",
+        0.0,
+        86400.0,
+    ),
 }

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from spacebot_ros.params.controller_schema import CONTROLLER_PARAMS
-from spacebot_ros.params.graph_schema import RECORDER_PARAMS
+from spacebot_ros.params.graph_schema import GRAPH_PARAMS, RECORDER_PARAMS
 from spacebot_ros.params.planner_schema import PLANNER_PARAMS
 from spacebot_ros.params.spec import (  # noqa: F401  (re-exported)
     BOOL,
@@ -113,6 +113,9 @@ PLANT_PARAMS: dict[str, ParamSpec] = {
     "noise.velocity_std": _d(0.0, "Std of rate noise (rad/s or m/s)", 0.0, 1.0),
     "noise.seed": _i(2, "Seed of the sensor-noise generator", 0, 2**31 - 1),
 }
+
+# The node graph's own shared keys (extra topic names, timing, priority) are read by every node.
+SHARED_PARAMS.update(GRAPH_PARAMS)
 
 SCHEMA: dict[str, dict[str, ParamSpec]] = {
     SHARED: SHARED_PARAMS,

@@ -109,8 +109,8 @@ class Simulator:
             "tracking_error_deg": err_stats.result(),
             "omega0_deg_s": omega_stats.result(),
             "final_alpha_deg": math.degrees(float(self.plant.state.q[2])),
-            "alpha_drift_deg": math.degrees(float(self.plant.state.q[2])
-                                            - self.params.shared["initial.alpha"]),
+            "alpha_drift_deg": math.degrees(
+                float(self.plant.state.q[2]) - self.params.shared["initial.alpha"]),
             "saturated_joint_steps": saturations,
         }
         drift = {

@@ -1,0 +1,134 @@
+"""Benchmark of the ROS 2 node graph (issue 5): realtime loop figures and lockstep speed.
+
+For each mode, with and without the recorder, runs ``spacebot-bringup`` on the default
+scenario and reports what its result JSON says: realtime - achieved rate, state->torque
+latency p50/p99/max, fraction of stale steps; lockstep - real-time factor; both - CPU per
+process during the loop (start-up excluded). The load average before each run is printed:
+on a shared machine it says how idle "idle" was.
+
+Targets (issue 5): realtime >= 99 % fresh steps and p99 <= 1 ms with priority on an otherwise
+idle machine; lockstep real-time factor >= 1.0 with the recorder on.
+
+    python bench/bench_graph.py [--duration 10] [--repeat 1] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "config" / "default.yaml"
+NODES = ("plant", "planner", "controller", "recorder")
+
+
+def run(mode: str, record: bool, duration: float, domain: int, tmp: Path) -> dict:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    out = tmp / f"{mode}-{'rec' if record else 'norec'}-{domain}.json"
+    cmd = [
+        sys.executable,
+        "-m",
+        "spacebot_ros.bringup",
+        "-p",
+        str(CONFIG),
+        "--mode",
+        mode,
+        "--duration",
+        str(duration),
+        "--bag-root",
+        str(tmp / "bags"),
+        "--json",
+        str(out),
+        "--quiet",
+    ]
+    if not record:
+        cmd.append("--no-record")
+    load = os.getloadavg()[0]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120 + 20 * duration)
+    if proc.returncode != 0 or not out.is_file():
+        raise RuntimeError(f"bringup failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
+    res = json.loads(out.read_text())
+    reports = res["reports"]
+    plant = reports["plant"]
+    steps = plant["steps"]
+    wall = plant["wall_time"]
+    row = {
+        "mode": mode,
+        "recorder": record,
+        "load_before": load,
+        "steps": steps,
+        "wall_s": wall,
+        "real_time_factor": res["real_time_factor"],
+        "cpu_ms_per_step": {
+            n: 1e3 * reports[n]["cpu_loop_s"] / steps for n in NODES if n in reports
+        },
+        "cpu_core_percent": {
+            n: 100 * reports[n]["cpu_loop_s"] / wall for n in NODES if n in reports
+        },
+    }
+    if mode == "realtime":
+        t = plant["timing"]
+        row.update(
+            {
+                "rate_hz": t["rate_hz"],
+                "latency_p50_ms": t["latency_p50_ms"],
+                "latency_p99_ms": t["latency_p99_ms"],
+                "latency_max_ms": t["latency_max_ms"],
+                "stale_fraction": t["stale_fraction"],
+                "jitter_ms": t["jitter_ms"],
+            }
+        )
+    return row
+
+
+def fmt(row: dict) -> str:
+    head = (
+        f"{row['mode']:8s} recorder {'on ' if row['recorder'] else 'off'} "
+        f"(load {row['load_before']:.2f}): "
+    )
+    if row["mode"] == "realtime":
+        body = (
+            f"{row['rate_hz']:7.1f} Hz, latency p50/p99/max {row['latency_p50_ms']:.3f}/"
+            f"{row['latency_p99_ms']:.3f}/{row['latency_max_ms']:.3f} ms, stale "
+            f"{100 * row['stale_fraction']:.2f} %, jitter {row['jitter_ms']:.3f} ms"
+        )
+    else:
+        body = f"real-time factor {row['real_time_factor']:.2f}"
+    cpu = ", ".join(
+        f"{n} {row['cpu_core_percent'][n]:.0f} % ({row['cpu_ms_per_step'][n]:.3f} ms/step)"
+        for n in row["cpu_core_percent"]
+    )
+    return f"{head}{body}\n{' ' * 10}CPU during the loop: {cpu}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per configuration")
+    parser.add_argument("--json", help="write all rows here")
+    args = parser.parse_args(argv)
+    rows = []
+    domain = 140 + os.getpid() % 40
+    with tempfile.TemporaryDirectory(prefix="bench-graph-") as tmp:
+        for _ in range(args.repeat):
+            for mode in ("realtime", "lockstep"):
+                for record in (False, True):
+                    domain += 1
+                    row = run(mode, record, args.duration, domain, Path(tmp))
+                    rows.append(row)
+                    print(fmt(row), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""The controller node: the plant's state and the reference in, joint torques out.
+
+For each state k (joint_states, base_twist, base_pose and the reference stamped k, paired by
+stamp) it calls the core controller built by the factory and publishes /spacebot/torque_cmd
+(std_msgs/Float64MultiArray, the ros2_control forward-command layout; the one dimension's
+label names the state stamp it answers, which is how the plant matches torque k to state k)
+and /spacebot/controller_terms (spacebot_msgs/ControllerTerms from ControlOutput.terms). A
+controller that offers ``diagnostics()`` (PsoState fields, or None) also has it published on
+/spacebot/pso_state.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.nodes import common
+from spacebot_ros.nodes.common import GraphNode, NodeContext, StampJoin, f64, set_stamp
+
+DESCRIPTION = (
+    "Controller node: plant state and reference in, /spacebot/torque_cmd "
+    "(Float64MultiArray) out, from the controller named by the 'scheme' parameter."
+)
+
+TERM_FIELDS = ("e", "r", "tau_pd", "tau_a", "tau_r", "beta_norm")
+
+
+def pso_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
+    msg = msg_type()
+    set_stamp(msg.header.stamp, t_ns)
+    msg.best_fitness = f64(np.ravel(d.get("best_fitness", [])))
+    msg.fitness_in_use = f64(np.ravel(d.get("fitness_in_use", [])))
+    msg.adopted_count = [int(x) for x in np.ravel(d.get("adopted_count", []))]
+    msg.iteration = int(d.get("iteration", 0))
+    return msg
+
+
+class ControllerNode(GraphNode):
+    def __init__(self, ctx: NodeContext) -> None:
+        super().__init__(ctx)
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        from sensor_msgs.msg import JointState
+        from spacebot_msgs.msg import ControllerTerms, PsoState
+        from std_msgs.msg import Float64MultiArray
+        from trajectory_msgs.msg import JointTrajectory
+
+        from spacebot_ros.core.factory import make_controller  # here: --help needs no Pinocchio
+        from spacebot_ros.nodes.codec import LoopCodecs
+
+        self.controller = make_controller(ctx.params)
+        self.offers = callable(getattr(self.controller, "diagnostics", None))
+        self.tau_pub = ctx.publisher("torque_cmd", Float64MultiArray)
+        self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
+        self.pso_type = PsoState
+        self.pso_pub = ctx.publisher("pso_state", PsoState)
+        self.diag_pub = ctx.publisher("diagnostics", common.diagnostics_type(), expect=False)
+        names = ctx.params["robot.joint_names"]
+        self.codecs = c = LoopCodecs(names)
+        n = len(names)
+        self.inputs = {
+            **common.plant_inputs(c, n),
+            "ref": common.LoopInput("reference", c.reference, JointTrajectory, n),
+        }
+        self.pose = common.PoseInput()
+        self.join = StampJoin(("js", "twist", "pose", "ref"), self.on_state)
+        for key, topic, msg_type in (
+            ("js", "joint_states", JointState),
+            ("twist", "base_twist", TwistStamped),
+            ("pose", "base_pose", PoseStamped),
+            ("ref", "reference", JointTrajectory),
+        ):
+            ctx.subscription(topic, msg_type, self.join.feed(key, self.inputs[key]), raw=True)
+        self.terms = ControllerTerms()
+        self.saturations = 0
+        self.compute: list[float] = []
+        self.err_deg = 0.0
+        self.t_ns = 0
+        self.last_diag = 0
+        self.last_progress = 0.0
+        self.diag_timer = ctx.node.create_timer(1.0, self.publish_diagnostics)  # sim time
+
+    def on_state(self, t_ns: int, got: dict[str, Any]) -> None:
+        t0 = time.perf_counter()
+        self.ctx.sim_time(t_ns)
+        meas = common.measurement_from(
+            self.ctx.time, t_ns, got["js"], got["twist"], self.pose(got["pose"])
+        )
+        ref = common.reference_from(self.ctx.time, t_ns, got["ref"])
+        out = self.controller.step(meas, ref)
+        self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
+        self.compute.append(time.perf_counter() - t0)
+        self.saturations += int(np.count_nonzero(out.saturated))
+        if self.terms_pub.get_subscription_count():  # recorder-only, after the loop's output
+            self.publish_terms(t_ns, out)
+        if self.offers:
+            d = self.controller.diagnostics()
+            if d:
+                self.pso_pub.publish(pso_state_msg(self.pso_type, t_ns, d))
+        self.ctx.count_cpu()
+        self.t_ns = t_ns
+        self.err_deg = math.degrees(float(np.max(np.abs(meas.theta - ref.q_d))))
+        now = time.perf_counter()
+        if now - self.last_progress >= 1.0:
+            self.last_progress = now
+            self.ctx.control.send(
+                "progress",
+                {"t": meas.t, "err_deg": self.err_deg, "saturated_joint_steps": self.saturations},
+            )
+
+    def publish_terms(self, t_ns: int, out: Any) -> None:
+        """ControllerTerms from ControlOutput.terms (absent terms: empty arrays)."""
+        terms = self.terms
+        set_stamp(terms.header.stamp, t_ns)
+        for name in TERM_FIELDS:
+            setattr(terms, name, f64(np.ravel(out.terms.get(name, ()))))
+        terms.tau_cmd = f64(out.tau)
+        terms.saturated = [bool(s) for s in np.ravel(out.saturated)]
+        terms.saturation_count = int(out.terms.get("saturation_count", self.saturations))
+        self.terms_pub.publish(terms)
+
+    def figures(self, lo: int = 0) -> dict[str, Any]:
+        c = common.percentiles_ms(self.compute[lo:])
+        return {
+            "steps": len(self.compute) - lo,
+            "compute_p50_ms": c["p50_ms"],
+            "compute_p99_ms": c["p99_ms"],
+            "compute_max_ms": c["max_ms"],
+            "dropped_states": self.join.dropped,
+            "saturated_joint_steps": self.saturations,
+            "foreign_inputs": sum(i.foreign for i in self.inputs.values()),
+            "refused_inputs": sum(i.refused for i in self.inputs.values()),
+        }
+
+    def publish_diagnostics(self) -> None:
+        values = {
+            "steps_total": len(self.compute),
+            "scheme": self.ctx.params["scheme"],
+            "tracking_error_max_deg": self.err_deg,
+            **self.figures(self.last_diag),
+        }
+        self.last_diag = len(self.compute)
+        self.diag_pub.publish(
+            common.diagnostic_array(
+                self.t_ns,
+                "spacebot/controller",
+                True,
+                f"{values['steps']} commands, {self.saturations} saturated joint-steps",
+                values,
+            )
+        )
+
+    def report(self) -> dict[str, Any]:
+        return self.figures()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return common.run_node("controller", ControllerNode, DESCRIPTION, argv)
+
+
+def entry() -> None:
+    common.entry(main)
+
+
+if __name__ == "__main__":
+    entry()

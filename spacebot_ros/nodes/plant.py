@@ -1,0 +1,364 @@
+"""The plant node: the true robot, stepped in lockstep with the controller or on a 1 ms timer.
+
+Publishes joint_states, base_twist, base_pose, momentum (and /clock in lockstep) for every
+state k, takes torque_cmd. Lockstep: step k -> k+1 happens only when the torque computed from
+state k has arrived (matched by the state stamp the controller puts in the command's label),
+so the run is the in-process simulator's, bit for bit. Realtime: a 1 ms steady timer steps
+with the latest torque received (zero-order hold); each step records whether that torque was
+computed from the state just before it (fresh) and each state its state->torque latency. A
+fresh torque is integrated on arrival and its state published at the next tick, so the tick
+itself only publishes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from spacebot_ros.nodes import common
+from spacebot_ros.nodes.common import EXIT_FAILED, GraphNode, NodeContext
+
+if TYPE_CHECKING:
+    from spacebot_ros.core.plant import Measurement
+
+DESCRIPTION = (
+    "Plant node: the free-floating robot (core.plant.Plant) stepped at run.dt in "
+    "lockstep (waits for each torque, publishes /clock) or realtime (1 ms timer, "
+    "zero-order hold)."
+)
+
+
+def momentum_dict(mom: Any) -> dict[str, float]:
+    return {
+        "p_x": float(mom.linear[0]),
+        "p_y": float(mom.linear[1]),
+        "l_com": float(mom.angular_cm),
+        "l_origin": float(mom.angular_origin),
+    }
+
+
+def _rel(a: float, b: float) -> float:
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+class PlantNode(GraphNode):
+    def __init__(self, ctx: NodeContext) -> None:
+        super().__init__(ctx)
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from spacebot_msgs.msg import Momentum
+        from std_msgs.msg import Float64MultiArray
+
+        from spacebot_ros.core.plant import Plant  # here: --help needs no Pinocchio
+        from spacebot_ros.nodes.codec import LoopCodecs, momentum_codec
+
+        p = ctx.params
+        self.plant = Plant(p)
+        self.lockstep = ctx.mode == "lockstep"
+        self.steps = int(round(p["run.duration"] / p["run.dt"]))
+        self.dt_ns = ctx.time.dt_ns
+        self.initial_alpha = float(p["initial.alpha"])
+        self.clock_pub = ctx.publisher("clock", Clock) if self.lockstep else None
+        self.js_pub = ctx.publisher("joint_states", JointState)
+        self.twist_pub = ctx.publisher("base_twist", TwistStamped)
+        self.pose_pub = ctx.publisher("base_pose", PoseStamped)
+        self.mom_pub = ctx.publisher("momentum", Momentum)
+        self.diag_pub = ctx.publisher("diagnostics", common.diagnostics_type(), expect=False)
+        self.codecs = LoopCodecs(p["robot.joint_names"])
+        self.mom_codec = momentum_codec()
+        self.torque_in = common.LoopInput(
+            "torque_cmd", self.codecs.torque, Float64MultiArray, self.plant.n
+        )
+        ctx.subscription("torque_cmd", Float64MultiArray, self.on_torque, raw=True)
+
+        self.k = 0  # the state published last (the one waiting for its torque)
+        self.started = False
+        self.done = False
+        self.mom0 = self.plant.momentum()
+        self.mismatched = 0  # lockstep: torques not answering the current state (ignored)
+        n = self.steps
+        self.pub_time = np.full(n, np.nan)  # wall time state k was published
+        self.latency = np.full(n, np.nan)  # state k published -> its torque received
+        self.fresh = np.zeros(n, dtype=bool)  # step k -> k+1 held the torque of state k
+        self.tick_time = np.full(n, np.nan)  # realtime: wall time of the tick stepping k -> k+1
+        self.tau = np.zeros(self.plant.n)  # zero-order hold (realtime), before any command
+        self.tau_stamp = -1
+        self.pending: Measurement | None = None  # realtime: state k+1, integrated, not sent
+        self.last_torque_wall = 0.0
+        self.t_start = math.nan
+        self.t_end = math.nan
+        self.last_progress = 0.0
+        self.diag_from = 0  # first step of the current diagnostics window
+        self.diag_every = max(1, int(round(1.0 / self.plant.dt)))  # 1 Hz of sim time
+        self.timer = None
+        self.omega0 = float(self.plant.state.v[2])
+
+    # ------------------------------------------------------------------------ start / stop
+    def on_ready(self) -> None:
+        if not self.ctx.control.enabled:  # standalone: give the other nodes time to match
+            delay = float(self.ctx.params["graph.start_delay"])
+            self.ctx.log(f"endpoints matched; first step in {delay:g} s")
+            self._once = self.ctx.steady_timer(max(delay, 1e-3), self._start_once)
+
+    def _start_once(self) -> None:
+        self._once.cancel()
+        self.start()
+
+    def on_command(self, words: list[str]) -> None:
+        if words[0] == "go":
+            self.start()
+
+    def start(self) -> None:
+        if self.started:
+            return
+        self.started = True
+        self.t_start = time.perf_counter()
+        self.last_torque_wall = self.t_start
+        self.last_progress = self.t_start
+        if self.steps == 0:
+            self.finish_run()
+            return
+        self.publish_state(self.plant.measure())
+        if self.lockstep:
+            stall = float(self.ctx.params["graph.stall_timeout"])
+            if stall > 0:
+                self.timer = self.ctx.steady_timer(min(1.0, stall), self.check_stall)
+        else:
+            self.timer = self.ctx.steady_timer(self.plant.dt, self.tick)
+
+    def check_stall(self) -> None:
+        stall = float(self.ctx.params["graph.stall_timeout"])
+        if not self.done and time.perf_counter() - self.last_torque_wall > stall:
+            self.ctx.warn(
+                f"no torque for state {self.k} within graph.stall_timeout = {stall:g} s: giving up"
+            )
+            self.timer.cancel()
+            self.ctx.finish(EXIT_FAILED)
+
+    def finish_run(self) -> None:
+        self.done = True
+        self.t_end = time.perf_counter()
+        if self.timer is not None:
+            self.timer.cancel()
+        self.publish_diagnostics(final=True)
+        if self.lockstep:
+            self.announce_finished()
+        else:  # let the torque of the last state arrive, for its latency
+            self._grace = self.ctx.steady_timer(0.05, self.announce_finished)
+
+    def announce_finished(self) -> None:
+        """Under bringup: report and stay until told to stop (the recorder drains meanwhile,
+        every publisher still alive); standalone: end the node."""
+        if not self.lockstep:
+            self._grace.cancel()
+        if self.ctx.control.enabled:
+            self.ctx.control.send("finished", self.report())
+        else:
+            self.ctx.finish()
+
+    def on_stop(self) -> None:
+        if self.started and not self.done:
+            self.ctx.warn(f"stopped at step {self.k} of {self.steps}")
+            self.ctx.finish(EXIT_FAILED)
+        else:
+            self.ctx.finish()
+
+    # -------------------------------------------------------------------------- the loop
+    def on_torque(self, raw: bytes) -> None:
+        now = time.perf_counter()
+        got = self.torque_in(raw)
+        if got is None or self.done and self.lockstep:
+            self.mismatched += 1
+            return
+        t_ns, tau = got
+        step = t_ns // self.dt_ns
+        if (
+            0 <= step < self.steps
+            and math.isnan(self.latency[step])
+            and not math.isnan(self.pub_time[step])
+        ):
+            self.latency[step] = now - self.pub_time[step]
+        if self.lockstep:
+            if not self.started or step != self.k:
+                self.mismatched += 1
+                return
+            self.last_torque_wall = now
+            self.fresh[self.k] = True
+            self.release(self.plant.step(tau))
+            return
+        if t_ns > self.tau_stamp:
+            self.tau = tau
+            self.tau_stamp = t_ns
+        if self.started and not self.done and step == self.k and self.pending is None:
+            # Fresh: integrate k -> k+1 now with it, publish at the tick. The tick then costs
+            # only the publishing, which leaves the loop nearly the whole period.
+            self.fresh[self.k] = True
+            self.pending = self.plant.step(tau)
+
+    def tick(self) -> None:
+        """Realtime: the 1 ms tick publishes state k+1, integrated with the torque held."""
+        if self.done:
+            return
+        self.tick_time[self.k] = time.perf_counter()
+        meas, self.pending = self.pending, None
+        if meas is None:  # stale: the torque of state k did not come in time
+            meas = self.plant.step(self.tau)
+        self.release(meas)
+
+    def release(self, meas: Measurement) -> None:
+        """State k+1 is integrated: publish it (or end the run after the last step)."""
+        self.k += 1
+        self.ctx.count_cpu()
+        if self.k % self.diag_every == 0 and self.k < self.steps:
+            self.publish_diagnostics()
+        if self.k >= self.steps:
+            self.finish_run()
+            return
+        self.publish_state(meas)
+        now = time.perf_counter()
+        if now - self.last_progress >= 1.0:
+            self.last_progress = now
+            self.ctx.control.send("progress", self.progress(now))
+
+    def publish_state(self, meas: Measurement) -> None:
+        """State k on every plant topic: /clock first (sim time), the loop's inputs next."""
+        t_ns = meas.step * self.dt_ns
+        c = self.codecs
+        self.ctx.sim_time(t_ns)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(c.clock.encode(t_ns, ()))
+        js = c.joint_states.encode(t_ns, np.concatenate((meas.theta, meas.theta_dot, meas.effort)))
+        twist = c.base_twist.encode(t_ns, meas.base_twist)
+        pose = c.pose_bytes(t_ns, meas.base_pose)
+        self.pub_time[meas.step] = time.perf_counter()
+        self.js_pub.publish(js)
+        self.twist_pub.publish(twist)
+        self.pose_pub.publish(pose)
+        if self.mom_pub.get_subscription_count():  # recorder-only, and only when it listens
+            mom = self.plant.momentum()
+            self.mom_pub.publish(
+                self.mom_codec.encode(
+                    t_ns,
+                    (
+                        mom.linear[0],
+                        mom.linear[1],
+                        mom.angular_cm,
+                        mom.angular_origin,
+                        mom.com[0],
+                        mom.com[1],
+                        meas.t,
+                    ),
+                )
+            )
+        self.omega0 = meas.omega0
+
+    # ------------------------------------------------------------------------ reporting
+    def timing(self, lo: int = 0, hi: int | None = None) -> dict[str, Any]:
+        """Loop figures over steps [lo, hi): rate, latency, freshness, jitter."""
+        hi = self.k if hi is None else min(hi, self.k)
+        lat = common.percentiles_ms(self.latency[lo:hi])
+        out: dict[str, Any] = {
+            "steps": hi - lo,
+            "stale_steps": int(np.count_nonzero(~self.fresh[lo:hi])),
+            "latency_p50_ms": lat["p50_ms"],
+            "latency_p99_ms": lat["p99_ms"],
+            "latency_max_ms": lat["max_ms"],
+        }
+        out["stale_fraction"] = out["stale_steps"] / out["steps"] if out["steps"] else 0.0
+        ticks = self.tick_time[lo:hi]
+        ticks = ticks[np.isfinite(ticks)]
+        if len(ticks) >= 2:
+            gaps = np.diff(ticks)
+            out["rate_hz"] = float((len(ticks) - 1) / (ticks[-1] - ticks[0]))
+            out["jitter_ms"] = float(np.std(gaps) * 1e3)
+            out["period_max_ms"] = float(gaps.max() * 1e3)
+        return out
+
+    def progress(self, now: float) -> dict[str, Any]:
+        wall = now - self.t_start
+        t = self.k * self.plant.dt
+        return {
+            "t": t,
+            "duration": self.steps * self.plant.dt,
+            "wall": wall,
+            "rtf": t / wall if wall > 0 else math.nan,
+            "omega0_deg_s": math.degrees(abs(self.omega0)),
+            "stale_steps": int(np.count_nonzero(~self.fresh[: self.k])),
+            "mismatched": self.mismatched,
+        }
+
+    def publish_diagnostics(self, final: bool = False) -> None:
+        lo = self.diag_from
+        self.diag_from = self.k
+        now = time.perf_counter()
+        values: dict[str, Any] = {"mode": self.ctx.mode, **self.progress(now)}
+        window = self.timing(lo, self.k)
+        values.update({f"window_{k}": v for k, v in window.items()})
+        total = self.timing()
+        values.update(
+            {
+                "stale_steps_total": total["stale_steps"],
+                "stale_fraction_total": total["stale_fraction"],
+                "final": final,
+            }
+        )
+        ok = self.mismatched == 0 if self.lockstep else window["stale_fraction"] <= 0.01
+        msg = (
+            "lockstep"
+            if self.lockstep
+            else (
+                f"{window.get('rate_hz', math.nan):.0f} Hz, {window['stale_steps']} stale, "
+                f"p99 {window['latency_p99_ms']:.3f} ms"
+            )
+        )
+        self.diag_pub.publish(
+            common.diagnostic_array(self.k * self.dt_ns, "spacebot/plant", ok, msg, values)
+        )
+
+    def report(self) -> dict[str, Any]:
+        st = self.plant.state
+        mom1 = self.plant.momentum()
+        m0 = self.mom0
+        wall = (self.t_end if math.isfinite(self.t_end) else time.perf_counter()) - self.t_start
+        sim = self.k * self.plant.dt
+        return {
+            "mode": self.ctx.mode,
+            "steps": self.k,
+            "steps_planned": self.steps,
+            "complete": self.k == self.steps,
+            "sim_time": sim,
+            "wall_time": wall if math.isfinite(wall) else 0.0,
+            "real_time_factor": sim / wall if wall > 0 else math.nan,
+            "final_q": st.q.tolist(),
+            "final_v": st.v.tolist(),
+            "final_alpha_deg": math.degrees(float(st.q[2])),
+            "alpha_drift_deg": math.degrees(float(st.q[2]) - self.initial_alpha),
+            "momentum0": momentum_dict(m0),
+            "momentum1": momentum_dict(mom1),
+            "momentum_drift": {
+                "linear": float(
+                    np.linalg.norm(mom1.linear - m0.linear) / max(np.linalg.norm(m0.linear), 1e-300)
+                ),
+                "angular_cm": _rel(mom1.angular_cm, m0.angular_cm),
+                "angular_origin": _rel(mom1.angular_origin, m0.angular_origin),
+            },
+            "mismatched_torques": self.mismatched,
+            "timing": self.timing(),
+            **self.ctx.loop_cpu(),
+        }
+
+
+def main(argv: list[str] | None = None) -> int:
+    return common.run_node("plant", PlantNode, DESCRIPTION, argv)
+
+
+def entry() -> None:
+    common.entry(main)
+
+
+if __name__ == "__main__":
+    entry()
