@@ -107,3 +107,21 @@ def test_fast_bag_write_is_byte_identical_to_rosbags(tmp_path):
         bag.close()
         files.append((tmp_path / f"fast{int(fast)}" / "bag" / "bag.mcap").read_bytes())
     assert files[0] == files[1]
+
+
+def test_simulator_bag_momentum_is_the_plants_at_each_step(default_params, tmp_path):
+    params = default_params.with_overrides({"/**": {"run.duration": 0.05,
+                                                    "run.coupling": "continuous"},
+                                            "controller": {"scheme": "s3_robust_elm"}})
+    sim = Simulator(params)
+    m0 = sim.plant.momentum()
+    result = sim.run(tmp_path)
+    with AnyReader([result.bag]) as reader:
+        conn = [c for c in reader.connections if c.topic == TOPICS["momentum"].name]
+        msgs = [(t, reader.deserialize(raw, c.msgtype)) for c, t, raw in
+                reader.messages(connections=conn)]
+    assert len(msgs) == 50
+    first = msgs[0][1]
+    assert (first.p_x, first.p_y, first.l_origin) == (m0.linear[0], m0.linear[1],
+                                                      m0.angular_origin)
+    assert msgs[-1][1].t == 0.049

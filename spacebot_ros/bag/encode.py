@@ -15,7 +15,18 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
 TYPESTORE: Typestore = get_typestore(Stores.ROS2_JAZZY)
+
+
+def _register_ours() -> None:
+    """Our spacebot_msgs definitions (from msg_defs/, no ROS build needed) in the typestore."""
+    from spacebot_ros import msg_schemas
+
+    msg_schemas.register_types(TYPESTORE)
+
+
+_register_ours()
 _T = TYPESTORE.types
+MOMENTUM_FIELDS = ("p_x", "p_y", "l_com", "l_origin", "com_x", "com_y", "t")
 
 
 def stamp(t_ns: int):
@@ -74,6 +85,14 @@ def float64_array(values: np.ndarray, label: str = "") -> bytes:
     msg = _T["std_msgs/msg/Float64MultiArray"](
         layout=_T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0), data=values)
     return TYPESTORE.serialize_cdr(msg, "std_msgs/msg/Float64MultiArray")
+
+
+def momentum(t_ns: int, values: Sequence[float]) -> bytes:
+    """spacebot_msgs/Momentum, frame 'world': P (x, y), L about the CoM and the origin, CoM, t."""
+    msg = _T["spacebot_msgs/msg/Momentum"](
+        header=header(t_ns, "world"),
+        **{k: float(x) for k, x in zip(MOMENTUM_FIELDS, values, strict=True)})
+    return TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/Momentum")
 
 
 def string(text: str) -> bytes:
@@ -147,6 +166,13 @@ class StepEncoders:
         self._twist = TemplateEncoder(lambda s, ns, v: base_twist(_at(s, ns), v), 3)
         self._pose = TemplateEncoder(lambda s, ns, v: _pose_from_quat(_at(s, ns), v), 4)
         self._torque = TemplateEncoder(lambda s, ns, v: float64_array(v), n, stamped=False)
+        self._momentum = TemplateEncoder(lambda s, ns, v: momentum(_at(s, ns), v),
+                                         len(MOMENTUM_FIELDS))
+
+    def momentum(self, t_ns: int, mom) -> bytes:
+        """From a core Momentum (P, L_cm, L_origin, CoM) at sim time t_ns."""
+        return self._momentum(t_ns, (mom.linear[0], mom.linear[1], mom.angular_cm,
+                                     mom.angular_origin, mom.com[0], mom.com[1], t_ns * 1e-9))
 
     def torque(self, tau: np.ndarray) -> bytes:
         return self._torque(0, tau)

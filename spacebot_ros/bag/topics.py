@@ -83,11 +83,12 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
     ),
 }
 
-# STAGING: the simulator still records only these six; the lead switches TOPICS to GRAPH_TOPICS
-# when the simulator records the whole set (the graph uses GRAPH_TOPICS already).
+# What the in-process simulator records: the loop topics, momentum and the run's metadata. The
+# graph records GRAPH_TOPICS (also /clock, /diagnostics and the controller/identifier states).
 TOPICS: dict[str, TopicSpec] = {
     k: GRAPH_TOPICS[k]
-    for k in ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd", "run_info")
+    for k in ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd", "momentum",
+              "run_info")
 }
 
 RUN_INFO_KEY = "spacebot.run_info"

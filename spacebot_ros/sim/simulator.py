@@ -85,6 +85,7 @@ class Simulator:
                 ref = self.planner.step(meas)
                 err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
                 omega_stats.add(meas.t, [math.degrees(meas.omega0)])
+                mom = self.plant.momentum() if bag is not None else None  # state k
                 if self.continuous:
                     out, new_meas = self._continuous_step(meas, ref)
                 else:
@@ -92,7 +93,7 @@ class Simulator:
                     new_meas = None
                 saturations += int(np.count_nonzero(out.saturated))
                 if bag is not None:
-                    self._record(bag, k * dt_ns, meas, ref, out.tau)
+                    self._record(bag, k * dt_ns, meas, ref, out.tau, mom)
                 meas = new_meas if new_meas is not None else self.plant.step(out.tau)
                 if progress is not None and (now := time.perf_counter()) - last_report > \
                         progress_every:
@@ -147,7 +148,7 @@ class Simulator:
         bag.write(TOPICS["run_info"].name, 0, encode.string(info))
         return bag
 
-    def _record(self, bag: RunBag, t_ns: int, meas, ref, tau: np.ndarray) -> None:
+    def _record(self, bag: RunBag, t_ns: int, meas, ref, tau: np.ndarray, mom) -> None:
         enc = self.encoders
         bag.write(TOPICS["joint_states"].name, t_ns,
                   enc.joint_state(t_ns, meas.theta, meas.theta_dot, meas.effort))
@@ -155,3 +156,4 @@ class Simulator:
         bag.write(TOPICS["base_pose"].name, t_ns, enc.base_pose(t_ns, meas.base_pose))
         bag.write(TOPICS["reference"].name, t_ns, enc.reference(t_ns, ref.q_d, ref.qd_d, ref.qdd_d))
         bag.write(TOPICS["torque_cmd"].name, t_ns, enc.torque(tau))
+        bag.write(TOPICS["momentum"].name, t_ns, enc.momentum(t_ns, mom))
