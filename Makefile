@@ -10,10 +10,14 @@ export SPACEBOT_REQUIRE_MSGS ?= 1
 setup:
 	@bash scripts/bootstrap.sh
 
+# The product: the ROS 2 node graph (plant, planner, controller, recorder) on the default
+# scenario, lockstep, 40 s; prints the result table and the bag's path.
 run: setup
-	$(VENV)/bin/spacebot-sim
+	$(VENV)/bin/spacebot-bringup
 
-sim: run
+# The same scenario in the in-process simulator (no DDS; a few seconds).
+sim: setup
+	$(VENV)/bin/spacebot-sim
 
 test: setup
 	$(VENV)/bin/python -m pytest -q test
