@@ -427,15 +427,23 @@ def test_fig7_is_drawn_only_for_runs_whose_planner_identifies(known_bag, tmp_pat
     assert res.figure is None and "Fig. 7 skipped" in res.notes[0]
 
 
-GRAPH_BAG = os.environ.get("SPACEBOT_GRAPH_BAG")
+@pytest.fixture(scope="module")
+def graph_bag(tmp_path_factory) -> str:
+    """A node-graph lockstep bag: SPACEBOT_GRAPH_BAG if given, else a 1 s run made here."""
+    if os.environ.get("SPACEBOT_GRAPH_BAG"):
+        return os.environ["SPACEBOT_GRAPH_BAG"]
+    from graph_helpers import run_bringup
+
+    run = run_bringup(tmp_path_factory.mktemp("graph"), "--duration", "1.0")
+    assert run.returncode == 0 and run.bag is not None, run.explain()
+    return str(run.bag)
 
 
-@pytest.mark.skipif(not GRAPH_BAG, reason="set SPACEBOT_GRAPH_BAG to a node-graph lockstep bag")
-def test_a_node_graph_lockstep_bag_gives_the_simulators_live_metrics(tmp_path):
+def test_a_node_graph_lockstep_bag_gives_the_simulators_live_metrics(graph_bag):
     from spacebot_ros.params import ConfigError, load_params
     from spacebot_ros.params.schema import SCHEMA
 
-    graph = read_run(GRAPH_BAG, (0.0, 1e9))
+    graph = read_run(graph_bag, (0.0, 1e9))
     assert graph.info["kind"] == "graph" and graph.info["mode"] == "lockstep"
     sections = {s: v for s, v in graph.info["parameters"].items() if s in SCHEMA}
     try:
@@ -445,7 +453,7 @@ def test_a_node_graph_lockstep_bag_gives_the_simulators_live_metrics(tmp_path):
     lo, hi = 0.0, params.shared["run.duration"]  # the whole run, however short
     params = params.with_overrides({"/**": {"run.metrics_window": [lo, hi]}})
     live = Simulator(params).run(None).metrics
-    offline = read_run(GRAPH_BAG, (lo, hi)).metrics
+    offline = read_run(graph_bag, (lo, hi)).metrics
     for key in ("tracking_error_deg", "omega0_deg_s"):
         assert offline[key]["count"] == live[key]["count"] > 0
         for stat in ("mean", "mean_abs", "rms", "max_abs"):
