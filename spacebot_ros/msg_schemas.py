@@ -19,10 +19,14 @@ SOURCE_MSG_DIR = Path(__file__).resolve().parent.parent / "msg_defs" / "msg"
 
 
 def candidate_dirs() -> list[Path]:
-    """Directories searched, in order: each AMENT_PREFIX_PATH prefix, sys.prefix, the source."""
+    """Directories searched, in order: each AMENT_PREFIX_PATH prefix and sys.prefix (the built
+    spacebot_msgs, then spacebot_ros's own copy), then the source tree."""
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     prefixes.append(sys.prefix)
     dirs = [Path(p) / "share" / PACKAGE / "msg" for p in prefixes]
+    # spacebot_ros installs a copy of msg_defs/msg as data: found even where spacebot_msgs
+    # was never built (a plain pip install, an analysis-only venv).
+    dirs += [Path(p) / "share" / "spacebot_ros" / "msg_defs" / "msg" for p in prefixes]
     dirs.append(SOURCE_MSG_DIR)
     return list(dict.fromkeys(dirs))
 

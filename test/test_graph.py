@@ -357,7 +357,8 @@ def test_interrupted_launcher_stops_the_nodes_and_finalizes_the_bag(env, tmp_pat
     counts = bag_counts(bag)
     n = counts[GRAPH_TOPICS["joint_states"].name][1]
     assert 0 < n < 60_000
-    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - n) <= 1
+    # Interrupted mid-flight, topics may differ by the few messages in flight at the signal.
+    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - n) <= 20
 
 
 # ---------------------------------------------------------------------------- install

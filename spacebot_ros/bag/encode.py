@@ -21,7 +21,10 @@ def _register_ours() -> None:
     """Our spacebot_msgs definitions (from msg_defs/, no ROS build needed) in the typestore."""
     from spacebot_ros import msg_schemas
 
-    msg_schemas.register_types(TYPESTORE)
+    try:
+        msg_schemas.register_types(TYPESTORE)
+    except FileNotFoundError:  # no definitions anywhere: our topics fail when first used
+        pass
 
 
 _register_ours()

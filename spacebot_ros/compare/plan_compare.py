@@ -241,8 +241,8 @@ def recording_simulator(params: Params, planner: Any, controller: Any, diag_ever
             self._id_count = 0
             return bag
 
-        def _record(self, bag, t_ns, meas, ref, tau) -> None:  # noqa: ANN001
-            super()._record(bag, t_ns, meas, ref, tau)
+        def _record(self, bag, t_ns, meas, ref, tau, mom) -> None:  # noqa: ANN001
+            super()._record(bag, t_ns, meas, ref, tau, mom)
             self._id_count += 1
             if (self._id_count - 1) % diag_every:
                 return
