@@ -105,6 +105,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="start only these nodes (comma separated); the others run "
         "elsewhere (docs/graph.md, several machines)",
     )
+    parser.add_argument(
+        "--no-domain-check",
+        action="store_true",
+        help="do not look for another spacebot graph on this ROS_DOMAIN_ID before starting",
+    )
     parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
     return parser
@@ -164,6 +169,8 @@ def configure(args: argparse.Namespace) -> Config:
         overrides.setdefault("recorder", {})["bag_root"] = args.bag_root
     params = load_params(files, overrides)
     graph = {k: params.shared.get(k, spec.default) for k, spec in GRAPH_PARAMS.items()}
+    # the plant's last line of saturation is the controller's limit (docs/graph.md, Faults)
+    graph["graph.torque_limit"] = [float(x) for x in params.values["controller"]["torque_limit"]]
     graph.update(graph_over)
     graph["graph.recorder"] = not args.no_record
     return Config(params, files, overrides, graph)
@@ -379,6 +386,7 @@ def format_timing(result: GraphResult, mode: str) -> str:
             f"lockstep: real-time factor {result.real_time_factor:.2f}, torques not "
             f"matching their state: {plant.get('mismatched_torques', 'n/a')}"
         )
+    lines.append(format_faults(result.reports))
     wall = max(result.wall_time, 1e-9)
     steps = max(result.steps, 1)
     cpu = ", ".join(
@@ -394,6 +402,26 @@ def format_timing(result: GraphResult, mode: str) -> str:
             f"{len(rec.get('counts', {}))} topics"
         )
     return "\n".join(lines)
+
+
+def format_faults(reports: Mapping[str, Mapping[str, Any]]) -> str:
+    """The fault counters (docs/graph.md, Faults) of the plant and the controller."""
+    f = reports.get("plant", {}).get("faults", {})
+    ctrl = reports.get("controller", {})
+    first = f.get("watchdog_first_step", -1)
+    wd = (
+        f"watchdog engaged {f.get('watchdog_trips', 0)}x ({f.get('watchdog_steps', 0)} steps "
+        f"at zero torque, first at step {first} after "
+        f"{f.get('watchdog_silence_ms', math.nan):.1f} ms without torque)"
+        if f.get("watchdog_trips")
+        else "watchdog never engaged"
+    )
+    return (
+        f"faults: {wd}; non-finite torques refused {f.get('rejected_torques', 'n/a')}; "
+        f"torques clipped by the plant {f.get('clipped_joint_steps', 'n/a')} joint-steps; "
+        f"controller: non-finite inputs skipped {ctrl.get('nonfinite_inputs', 'n/a')}, "
+        f"saturated joint-steps {ctrl.get('saturated_joint_steps', 'n/a')}"
+    )
 
 
 def check_counts(
@@ -450,6 +478,8 @@ class Bringup:
         self.problems: list[str] = []
         self.out = sys.stderr
         self.loop_wall = 0.0
+        self.watchdog_since: float | None = None
+        self.faulted = False
         shared = {**self.params.shared, **cfg.graph}
         self.topic_names = {k: topic_name(shared, k) for k in GRAPH_TOPICS}
 
@@ -560,15 +590,20 @@ class Bringup:
             if ev is None:
                 continue
             name, event, _ = ev
-            if event == "progress" and name == "plant" and not self.args.quiet:
+            if event == "progress" and name == "plant":
                 now = time.monotonic()
-                if now - last_print >= 0.9:
+                if not self.args.quiet and now - last_print >= 0.9:
                     last_print = now
                     self.print_progress()
+                if self.torque_silent(plant.progress, now):
+                    return False
             if event == "exit":
                 self.problems.append(
-                    f"{name} exited during the run:\n" + self.children[name].tail()
+                    f"{name} exited during the run with {exit_status(self.children[name].proc)}"
+                    ":\n" + self.children[name].tail()
                 )
+                self.faulted = True  # the others' codes are the consequence, not the cause
+                self.fault_grace()
                 return False
         self.loop_wall = time.monotonic() - t0
         if not plant.finished.get("complete"):
@@ -578,6 +613,37 @@ class Bringup:
             )
             return False
         return True
+
+    def torque_silent(self, progress: Mapping[str, Any], now: float) -> bool:
+        """A controller alive but silent: the plant's watchdog held zero torque too long."""
+        if not progress.get("watchdog_active"):
+            self.watchdog_since = None
+            return False
+        if self.watchdog_since is None:
+            self.watchdog_since = now
+        limit = max(2.0, 20 * float(self.cfg.graph["graph.torque_timeout"]))
+        if now - self.watchdog_since < limit:
+            return False
+        self.problems.append(
+            f"controller: no torque for more than {limit:g} s (alive but silent; the plant's "
+            f"watchdog holds zero torque since step {progress.get('watchdog_first_step')})"
+        )
+        self.faulted = True
+        ctrl = self.children.get("controller")
+        if ctrl is not None and self.alive("controller"):  # hung: it would not answer 'stop'
+            ctrl.proc.kill()
+        return True
+
+    def fault_grace(self) -> None:
+        """A node died: the others run on a moment, so the bag shows what the plant did
+        about it (its watchdog engages within graph.torque_timeout), then all stop."""
+        grace = max(0.2, 4 * float(self.cfg.graph["graph.torque_timeout"]))
+        end = time.monotonic() + grace
+        while time.monotonic() < end and not self.interrupted:
+            ev = self.next_event(0.05)
+            if ev is not None and ev[1] == "exit":
+                code = exit_status(self.children[ev[0]].proc)
+                self.problems.append(f"{ev[0]} exited too, with {code}")
 
     def print_progress(self) -> None:
         p = self.children["plant"].progress
@@ -604,18 +670,23 @@ class Bringup:
             self._wait_done(
                 ["recorder"], float(self.params.values["recorder"]["drain_timeout"]) + 30.0
             )
-        elif rec is not None:
-            rec.send("stop")
-        for name in loop:
-            self.children[name].send("stop")
-        self._wait_done([*loop, *(["recorder"] if rec is not None else [])], 15.0)
+            for name in loop:
+                self.children[name].send("stop")
+            self._wait_done([*loop, *(["recorder"] if rec is not None else [])], 15.0)
+        else:  # loop nodes first (their last samples reach the bag), then the recorder
+            for name in loop:
+                self.children[name].send("stop")
+            self._wait_done(loop, 1.0 if self.interrupted else 5.0)
+            if rec is not None:
+                rec.send("stop")
+                self._wait_done(["recorder"], 15.0)
         for child in self.children.values():
             try:
                 child.proc.stdin.close()
             except OSError:
                 pass
         for child in self.children.values():
-            _reap(child.proc)
+            _reap(child.proc, 1.5 if self.interrupted else 10.0)
 
     def _wait_done(self, names: list[str], timeout: float) -> None:
         """Until each of ``names`` has reported (or exited); ``timeout`` counts from the last
@@ -660,6 +731,20 @@ def _popen(cmd: list[str], env: dict[str, str]) -> Any:
     )
 
 
+def exit_status(proc: Any, wait: float = 2.0) -> str:
+    """'exit status 1' / 'signal SIGKILL' of a child whose output just ended."""
+    try:
+        code = proc.wait(timeout=wait)
+    except Exception:
+        return "its output closed (still running)"
+    if code < 0:
+        try:
+            return f"signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"signal {-code}"
+    return f"exit status {code}"
+
+
 def _reap(proc: Any, grace: float = 10.0) -> None:
     try:
         proc.wait(timeout=grace)
@@ -682,7 +767,86 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    problems = preflight(run)
+    if problems:
+        for p in problems:
+            print(f"{PROG}: cannot start: {p}", file=sys.stderr)
+        print(f"{PROG}: nothing was started", file=sys.stderr)
+        return EXIT_BAD_INPUT
     return execute(run)
+
+
+DOMAIN_PROBE_S = 1.0
+
+
+def preflight(run: Bringup) -> list[str]:
+    """Start-up checks before any process runs (docs/graph.md, Faults): the interface
+    package, a writable bag directory, and no other spacebot graph on this domain."""
+    import importlib
+
+    problems = []
+    try:
+        importlib.import_module("spacebot_msgs.msg")
+    except ImportError as exc:
+        problems.append(
+            f"the interface package spacebot_msgs is not importable ({exc}); build and "
+            "source the workspace that holds it (or pip install it) in this environment"
+        )
+    if run.record and "recorder" in run.names:
+        why = bag_root_unwritable(Path(run.params.values["recorder"]["bag_root"]))
+        if why:
+            problems.append(why)
+    if not problems and not run.args.no_domain_check:
+        busy = domain_peers(run.names, DOMAIN_PROBE_S)
+        if busy:
+            problems.append(
+                f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')} already has spacebot "
+                f"node(s) {', '.join(busy)} (another graph is running there): pick another "
+                "ROS_DOMAIN_ID, or stop that graph (--no-domain-check to start anyway)"
+            )
+    return problems
+
+
+def bag_root_unwritable(root: Path) -> str | None:
+    """Why a run directory cannot be created under ``root`` (None: it can)."""
+    root = root.expanduser().absolute()
+    probe = root
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"bag directory {root}: {probe} is not a directory"
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        return f"bag directory {root} is not writable ({probe}: {exc.strerror})"
+    return None
+
+
+def domain_peers(names: Sequence[str], seconds: float) -> list[str]:
+    """Nodes named as ours (``names``) already on this ROS_DOMAIN_ID, looked for for
+    ``seconds`` with the nodes' discovery range (LOCALHOST unless set)."""
+    import rclpy
+
+    saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = child_env()["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    context = rclpy.Context()
+    try:
+        rclpy.init(context=context)
+        node = rclpy.create_node(f"spacebot_bringup_probe_{os.getpid()}", context=context)
+        found: set[str] = set()
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            time.sleep(0.1)
+            found |= {n for n, _ in node.get_node_names_and_namespaces() if n in names}
+        node.destroy_node()
+    finally:
+        context.try_shutdown()
+        if saved is None:
+            os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+        else:
+            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
+    return sorted(found)
 
 
 def execute(run: Bringup) -> int:
@@ -731,7 +895,8 @@ def execute(run: Bringup) -> int:
         }
     for name, child in run.children.items():
         code = child.proc.returncode
-        if code not in (0, None) and not run.interrupted:
+        named = any(p.startswith(f"{name} exited") for p in run.problems)
+        if code not in (0, None) and not run.interrupted and not named and not run.faulted:
             run.problems.append(f"{name} exited with code {code}:\n{child.tail()}")
     result = summarize(run, reports, bag_dir)
     if run.interrupted:
@@ -776,17 +941,29 @@ def summarize(
     nan = {
         "mean": [math.nan] * len(run.params.shared["robot.joint_names"]),
         "rms": [math.nan] * len(run.params.shared["robot.joint_names"]),
+        "count": 0,  # no bag (--no-record): cli.format_summary says there is no sample
     }
     metrics.update(
         {
             "tracking_error_deg": nan,
-            "omega0_deg_s": {"mean": [math.nan], "mean_abs": [math.nan], "rms": [math.nan]},
+            "omega0_deg_s": {
+                "mean": [math.nan],
+                "mean_abs": [math.nan],
+                "rms": [math.nan],
+                "count": 0,
+            },
         }
     )
     rec = reports.get("recorder")
     if bag_dir is not None and rec is not None and (bag_dir / "metadata.yaml").is_file():
+        # a run that stopped early published states 0..steps (one more than it stepped):
+        # count those, and the loop's answers as "at most"
+        done = bool(plant.get("complete", True))
         run.problems += check_counts(
-            rec.get("counts", {}), run.topic_names, plant["steps"], run.mode
+            rec.get("counts", {}),
+            run.topic_names,
+            plant["steps"] + (0 if done else 1),
+            run.mode if done else "realtime",
         )
         try:
             metrics.update(bag_metrics(bag_dir, run.params, run.topic_names))

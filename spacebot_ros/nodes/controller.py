@@ -7,6 +7,10 @@ label names the state stamp it answers, which is how the plant matches torque k 
 and /spacebot/controller_terms (spacebot_msgs/ControllerTerms from ControlOutput.terms). A
 controller that offers ``diagnostics()`` (PsoState fields, or None) also has it published on
 /spacebot/pso_state.
+
+A state or reference holding a NaN or infinite value is skipped (counted as
+``nonfinite_inputs``): no torque answers it, so the plant's watchdog (realtime) or its stall
+timeout (lockstep) takes over rather than a command computed from garbage.
 """
 
 from __future__ import annotations
@@ -75,6 +79,7 @@ class ControllerNode(GraphNode):
             ctx.subscription(topic, msg_type, self.join.feed(key, self.inputs[key]), raw=True)
         self.terms = ControllerTerms()
         self.saturations = 0
+        self.nonfinite = 0  # state / reference sets with a NaN or inf value (skipped)
         self.compute: list[float] = []
         self.err_deg = 0.0
         self.t_ns = 0
@@ -84,6 +89,9 @@ class ControllerNode(GraphNode):
 
     def on_state(self, t_ns: int, got: dict[str, Any]) -> None:
         t0 = time.perf_counter()
+        if not all(np.all(np.isfinite(v)) for v in got.values()):
+            self.nonfinite += 1
+            return
         self.ctx.sim_time(t_ns)
         meas = common.measurement_from(
             self.ctx.time, t_ns, got["js"], got["twist"], self.pose(got["pose"])
@@ -107,7 +115,12 @@ class ControllerNode(GraphNode):
             self.last_progress = now
             self.ctx.control.send(
                 "progress",
-                {"t": meas.t, "err_deg": self.err_deg, "saturated_joint_steps": self.saturations},
+                {
+                    "t": meas.t,
+                    "err_deg": self.err_deg,
+                    "saturated_joint_steps": self.saturations,
+                    "nonfinite_inputs": self.nonfinite,
+                },
             )
 
     def publish_terms(self, t_ns: int, out: Any) -> None:
@@ -130,6 +143,7 @@ class ControllerNode(GraphNode):
             "compute_max_ms": c["max_ms"],
             "dropped_states": self.join.dropped,
             "saturated_joint_steps": self.saturations,
+            "nonfinite_inputs": self.nonfinite,
             "foreign_inputs": sum(i.foreign for i in self.inputs.values()),
             "refused_inputs": sum(i.refused for i in self.inputs.values()),
         }
@@ -146,7 +160,7 @@ class ControllerNode(GraphNode):
             common.diagnostic_array(
                 self.t_ns,
                 "spacebot/controller",
-                True,
+                self.nonfinite == 0,
                 f"{values['steps']} commands, {self.saturations} saturated joint-steps",
                 values,
             )

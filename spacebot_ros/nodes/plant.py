@@ -8,6 +8,11 @@ with the latest torque received (zero-order hold); each step records whether tha
 computed from the state just before it (fresh) and each state its state->torque latency. A
 fresh torque is integrated on arrival and its state published at the next tick, so the tick
 itself only publishes.
+
+Faults (docs/graph.md, "Faults"): a torque with a NaN or infinite value is refused (counted,
+never integrated); every torque is clipped to ``graph.torque_limit`` (counted); in realtime,
+when no new torque has arrived for ``graph.torque_timeout`` the watchdog steps with zero
+torque instead of the stale one (counted, flagged at once in /diagnostics) until one arrives.
 """
 
 from __future__ import annotations
@@ -96,6 +101,19 @@ class PlantNode(GraphNode):
         self.diag_every = max(1, int(round(1.0 / self.plant.dt)))  # 1 Hz of sim time
         self.timer = None
         self.omega0 = float(self.plant.state.v[2])
+        # Faults: refused non-finite torques, clipped joint-steps, the realtime watchdog.
+        n_j = self.plant.n
+        lim = np.abs(np.asarray(p["graph.torque_limit"], float).ravel())
+        self.limit = lim if lim.size == n_j else np.full(n_j, float(lim.min(initial=np.inf)))
+        self.safe_tau = np.zeros(n_j)  # what the plant applies when it has no usable command
+        self.torque_timeout = float(p["graph.torque_timeout"])
+        self.rejected = 0  # torques with a NaN / inf value (never integrated)
+        self.clipped = 0  # joint-steps whose torque the plant clipped to graph.torque_limit
+        self.watchdog_on = False
+        self.watchdog_trips = 0  # times the watchdog engaged
+        self.watchdog_steps = 0  # steps integrated with the safe command by the watchdog
+        self.watchdog_first_step = -1  # first step stepped with the safe command
+        self.watchdog_silence_s = math.nan  # silence when it first engaged (>= the timeout)
 
     # ------------------------------------------------------------------------ start / stop
     def on_ready(self) -> None:
@@ -176,6 +194,14 @@ class PlantNode(GraphNode):
             return
         t_ns, tau = got
         step = t_ns // self.dt_ns
+        if not np.all(np.isfinite(tau)):
+            self.rejected += 1
+            if self.lockstep and self.started and not self.done and step == self.k:
+                # the answer to the current state, unusable: the safe command keeps the run
+                self.last_torque_wall = now
+                self.release(self.plant.step(self.safe_tau))
+            return
+        tau = self.clip(tau)
         if (
             0 <= step < self.steps
             and math.isnan(self.latency[step])
@@ -193,6 +219,10 @@ class PlantNode(GraphNode):
         if t_ns > self.tau_stamp:
             self.tau = tau
             self.tau_stamp = t_ns
+            self.last_torque_wall = now
+            if self.watchdog_on:
+                self.watchdog_on = False
+                self.ctx.log(f"torque back at step {self.k}: watchdog released")
         if self.started and not self.done and step == self.k and self.pending is None:
             # Fresh: integrate k -> k+1 now with it, publish at the tick. The tick then costs
             # only the publishing, which leaves the loop nearly the whole period.
@@ -206,8 +236,34 @@ class PlantNode(GraphNode):
         self.tick_time[self.k] = time.perf_counter()
         meas, self.pending = self.pending, None
         if meas is None:  # stale: the torque of state k did not come in time
+            now = self.tick_time[self.k]
+            if now - self.last_torque_wall > self.torque_timeout:
+                self.trip_watchdog(now)
             meas = self.plant.step(self.tau)
         self.release(meas)
+
+    def clip(self, tau: np.ndarray) -> np.ndarray:
+        """The last line behind the controller's saturation: |tau_i| <= graph.torque_limit."""
+        out = np.clip(tau, -self.limit, self.limit)
+        self.clipped += int(np.count_nonzero(out != tau))
+        return out
+
+    def trip_watchdog(self, now: float) -> None:
+        """No new torque within graph.torque_timeout: hold the safe command, not the stale."""
+        self.watchdog_steps += 1
+        if self.watchdog_on:
+            return
+        self.watchdog_on = True
+        self.watchdog_trips += 1
+        self.tau = self.safe_tau.copy()
+        if self.watchdog_first_step < 0:
+            self.watchdog_first_step = self.k
+            self.watchdog_silence_s = now - self.last_torque_wall
+        self.ctx.warn(
+            f"no torque for {1e3 * (now - self.last_torque_wall):.1f} ms at step {self.k} "
+            f"(graph.torque_timeout = {self.torque_timeout:g} s): zero torque"
+        )
+        self.publish_diagnostics()  # flagged at once, not at the next 1 Hz status
 
     def release(self, meas: Measurement) -> None:
         """State k+1 is integrated: publish it (or end the run after the last step)."""
@@ -289,6 +345,18 @@ class PlantNode(GraphNode):
             "omega0_deg_s": math.degrees(abs(self.omega0)),
             "stale_steps": int(np.count_nonzero(~self.fresh[: self.k])),
             "mismatched": self.mismatched,
+            **self.faults(),
+        }
+
+    def faults(self) -> dict[str, Any]:
+        return {
+            "watchdog_active": self.watchdog_on,
+            "watchdog_trips": self.watchdog_trips,
+            "watchdog_steps": self.watchdog_steps,
+            "watchdog_first_step": self.watchdog_first_step,
+            "watchdog_silence_ms": 1e3 * self.watchdog_silence_s,
+            "rejected_torques": self.rejected,
+            "clipped_joint_steps": self.clipped,
         }
 
     def publish_diagnostics(self, final: bool = False) -> None:
@@ -307,6 +375,7 @@ class PlantNode(GraphNode):
             }
         )
         ok = self.mismatched == 0 if self.lockstep else window["stale_fraction"] <= 0.01
+        ok = ok and not self.watchdog_on
         msg = (
             "lockstep"
             if self.lockstep
@@ -315,6 +384,10 @@ class PlantNode(GraphNode):
                 f"p99 {window['latency_p99_ms']:.3f} ms"
             )
         )
+        if self.watchdog_on:
+            msg = f"WATCHDOG: no torque for > {self.torque_timeout:g} s, zero torque; " + msg
+        if self.rejected:
+            msg += f"; {self.rejected} non-finite torques refused"
         self.diag_pub.publish(
             common.diagnostic_array(self.k * self.dt_ns, "spacebot/plant", ok, msg, values)
         )
@@ -347,6 +420,7 @@ class PlantNode(GraphNode):
                 "angular_origin": _rel(mom1.angular_origin, m0.angular_origin),
             },
             "mismatched_torques": self.mismatched,
+            "faults": self.faults(),
             "timing": self.timing(),
             **self.ctx.loop_cpu(),
         }

@@ -108,4 +108,20 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         0.0,
         86400.0,
     ),
+    # Faults (docs/graph.md, "Faults").
+    "graph.torque_timeout": _d(
+        0.05,
+        "Realtime: seconds without a new finite torque after which the plant's "
+        "watchdog applies the safe command (zero torque) instead of holding the stale one",
+        1e-4,
+        3600.0,
+    ),
+    "graph.torque_limit": _da(
+        [200.0] * 4,
+        "The plant clips every torque to +-this (N m, one per joint or one for all): a last "
+        "line behind controller.torque_limit, which bringup copies here",
+        0.0,
+        1e6,
+        True,
+    ),
 }

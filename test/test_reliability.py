@@ -1,0 +1,370 @@
+"""Faults of the node graph (docs/graph.md, "Faults"): real DDS, one process per node.
+
+A node killed mid-run, bringup interrupted by SIGINT / SIGTERM, non-finite torques injected by
+a foreign publisher, and the start-up checks. Each graph run is short (realtime, 3 s or less);
+the test run has a ROS_DOMAIN_ID of its own (graph_helpers.graph_env).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from graph_helpers import CONFIG, ROOT, LiveSubscriber, bag_counts, bag_decoded, graph_env
+
+from spacebot_ros.bag.topics import GRAPH_TOPICS
+
+DT = 0.001
+TIMEOUT = 0.05  # graph.torque_timeout's default
+JS = GRAPH_TOPICS["joint_states"].name
+TAU = GRAPH_TOPICS["torque_cmd"].name
+
+
+@pytest.fixture(scope="module")
+def env() -> dict[str, str]:
+    from test_graph import _require_ros
+
+    _require_ros()
+    return graph_env()
+
+
+def _bringup(tmp: Path, env: dict[str, str], *args: str) -> subprocess.Popen:
+    cmd = [
+        sys.executable,
+        "-m",
+        "spacebot_ros.bringup",
+        "-p",
+        str(CONFIG),
+        "--bag-root",
+        str(tmp / "bags"),
+        "--json",
+        str(tmp / "result.json"),
+        "--quiet",
+        *args,
+    ]
+    return subprocess.Popen(
+        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+    )
+
+
+def _wait_started(proc: subprocess.Popen) -> list[str]:
+    """stderr lines up to bringup's 'starting <mode> run' (every node matched)."""
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "starting realtime run" in line or "starting lockstep run" in line:
+            return seen
+    raise AssertionError("bringup ended before the run started:\n" + "".join(seen))
+
+
+def _children(ppid: int) -> dict[str, int]:
+    """pid of each node process bringup started (by its module name)."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmd = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) != ppid:
+            continue
+        for word in cmd:
+            if word.startswith(b"spacebot_ros.nodes."):
+                out[word.decode().rsplit(".", 1)[1]] = int(entry.name)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _stamps_ns(bag: Path, topic: str) -> np.ndarray:
+    return np.array([t for t, _ in bag_decoded(bag, topic)], dtype=np.int64)
+
+
+# ---------------------------------------------------------------------- a node dies
+
+
+@pytest.fixture(scope="module")
+def killed(env, tmp_path_factory):
+    """Realtime, 3 s; the controller is SIGKILLed 1.5 s into the loop."""
+    tmp = tmp_path_factory.mktemp("killed")
+    proc = _bringup(tmp, env, "--duration", "3.0", "--mode", "realtime")
+    seen = _wait_started(proc)
+    pids = _children(proc.pid)
+    time.sleep(1.5)
+    os.kill(pids["controller"], signal.SIGKILL)
+    _, rest = proc.communicate(timeout=90)
+    (bag,) = (tmp / "bags").iterdir()
+    result = json.loads((tmp / "result.json").read_text())
+    return proc.returncode, "".join(seen) + rest, bag, result
+
+
+def test_killed_controller_fails_the_run_naming_it_and_its_signal(killed):
+    code, err, _, _ = killed
+    assert code == 1, err
+    assert "controller exited during the run with signal SIGKILL" in err, err
+
+
+def test_plant_watchdog_applies_zero_torque_within_its_timeout_after_the_kill(killed):
+    _, err, bag, result = killed
+    faults = result["reports"]["plant"]["faults"]
+    assert faults["watchdog_trips"] == 1, faults
+    last_tau_step = int(_stamps_ns(bag, TAU).max() // 1_000_000)
+    first = faults["watchdog_first_step"]
+    # the plant steps at ~1 kHz: the timeout is ~TIMEOUT / DT steps (slack for late ticks)
+    assert last_tau_step < first <= last_tau_step + 2 * TIMEOUT / DT + 20, (last_tau_step, first)
+    assert faults["watchdog_silence_ms"] >= 1e3 * TIMEOUT
+    states = bag_decoded(bag, JS)
+    effort = {t // 1_000_000: np.asarray(m.effort) for t, m in states}
+    after = [effort[k] for k in sorted(effort) if k > first]  # state k+1 holds step k's torque
+    assert len(after) >= 50, len(after)  # the grace let the safe steps reach the bag
+    assert max(float(np.max(np.abs(e))) for e in after) == 0.0
+    before = [effort[k] for k in sorted(effort) if 100 < k <= last_tau_step]
+    assert max(float(np.max(np.abs(e))) for e in before) > 0.0  # a real command before
+    warn = [
+        m.status[0]
+        for _, m in bag_decoded(bag, "/diagnostics")
+        if m.status[0].name == "spacebot/plant" and "WATCHDOG" in m.status[0].message
+    ]
+    assert warn and warn[0].level == 1  # WARN
+
+
+def test_bag_after_the_kill_reads_back_with_every_state_up_to_the_end(killed):
+    _, _, bag, result = killed
+    steps = result["reports"]["plant"]["steps"]
+    js = _stamps_ns(bag, JS) // 1_000_000
+    # every state the plant published, 0 .. steps-1, none lost
+    assert np.array_equal(np.sort(js), np.arange(len(js))), js[:5]
+    assert abs(len(js) - steps) <= 1
+    tau = _stamps_ns(bag, TAU) // 1_000_000
+    assert 1000 < tau.max() < steps  # the controller answered until the kill, not after
+    counts = bag_counts(bag)
+    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - len(js)) <= 1
+    pos = np.array([m.position for _, m in bag_decoded(bag, JS)])
+    assert np.all(np.isfinite(pos))
+
+
+def test_a_hung_controller_trips_the_watchdog_and_bringup_fails_naming_it(env, tmp_path):
+    """SIGSTOP: the controller is alive but answers nothing (not even 'stop')."""
+    proc = _bringup(tmp_path, env, "--duration", "8.0", "--mode", "realtime")
+    seen = _wait_started(proc)
+    pids = _children(proc.pid)
+    time.sleep(1.0)
+    os.kill(pids["controller"], signal.SIGSTOP)
+    try:
+        _, rest = proc.communicate(timeout=90)
+    finally:
+        if _alive(pids["controller"]):
+            os.kill(pids["controller"], signal.SIGKILL)
+    err = "".join(seen) + rest
+    assert proc.returncode == 1, err
+    assert "controller: no torque for more than 2 s (alive but silent" in err, err
+    plant = json.loads((tmp_path / "result.json").read_text())["reports"]["plant"]
+    faults = plant["faults"]
+    assert faults["watchdog_trips"] == 1 and faults["watchdog_active"]
+    # stopped before the end: the watchdog held the rest, at least the 2 s bringup allows
+    assert 2000 <= faults["watchdog_steps"] <= plant["steps"] - 500 < 8000 - 1000, faults
+    assert not _alive(pids["controller"])
+
+
+# ------------------------------------------------------------------ SIGINT / SIGTERM
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_to_bringup_stops_every_node_quickly_and_finalizes_the_bag(env, tmp_path, sig):
+    proc = _bringup(tmp_path, env, "--duration", "30.0", "--mode", "realtime")
+    seen = _wait_started(proc)
+    pids = _children(proc.pid)
+    assert set(pids) == {"plant", "planner", "controller", "recorder"}, pids
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    t0 = time.monotonic()
+    while any(_alive(p) for p in pids.values()) and time.monotonic() - t0 < 20:
+        time.sleep(0.02)
+    gone_s = time.monotonic() - t0
+    _, rest = proc.communicate(timeout=60)
+    err = "".join(seen) + rest
+    assert proc.returncode == 130, err
+    assert gone_s <= 2.0, f"nodes still running {gone_s:.2f} s after {sig.name}"
+    (bag,) = (tmp_path / "bags").iterdir()
+    assert (bag / "metadata.yaml").is_file()
+    js = _stamps_ns(bag, JS) // 1_000_000
+    assert 500 < len(js) < 30_000
+    assert np.array_equal(np.sort(js), np.arange(len(js)))
+    counts = bag_counts(bag)
+    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - len(js)) <= 1
+
+
+# ---------------------------------------------------------------- non-finite torque
+
+
+def test_nan_torques_from_a_foreign_publisher_are_refused_and_the_state_stays_finite(env, tmp_path):
+    """A second publisher on torque_cmd answers every new state with NaN / inf torques,
+    labelled as the real ones (so, if accepted, they would be integrated as fresh)."""
+    from std_msgs.msg import Float64MultiArray
+
+    from spacebot_ros.nodes.codec import LoopCodecs
+    from spacebot_ros.params import load_params
+
+    names = load_params([str(CONFIG)]).shared["robot.joint_names"]
+    codec = LoopCodecs(names).torque
+    bad = [np.full(len(names), np.nan), np.array([np.inf, 0.0, -np.inf, 1.0])]
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    live = LiveSubscriber(env, {})
+
+    states: list[bytes] = []
+    sent = [0]
+    lock = threading.Lock()
+    pub = live.node.create_publisher(Float64MultiArray, TAU, 100)
+
+    def on_state(raw: bytes) -> None:
+        sec = int(np.frombuffer(raw[4:8], "<i4")[0])
+        nsec = int(np.frombuffer(raw[8:12], "<u4")[0])
+        with lock:
+            states.append(raw)
+            if len(states) % 3 == 0:  # every third state: one in three steps attacked
+                pub.publish(codec.encode(sec * 1_000_000_000 + nsec, bad[sent[0] % 2]))
+                sent[0] += 1
+
+    live.node.create_subscription(JointState, JS, on_state, 10000, raw=True)
+    try:
+        # A generous watchdog timeout: this test is about NaN refusal, not about a loaded
+        # machine's scheduling gaps (which the watchdog would rightly report).
+        proc = _bringup(tmp_path, env, "--duration", "2.0", "--mode", "realtime", "--no-record",
+                        "--set", "graph.torque_timeout=1.0")
+        _, err = proc.communicate(timeout=90)
+    finally:
+        live.close()
+    assert proc.returncode == 0, err
+    plant = json.loads((tmp_path / "result.json").read_text())["reports"]["plant"]
+    faults = plant["faults"]
+    assert sent[0] > 100
+    assert 0.5 * sent[0] <= faults["rejected_torques"] <= sent[0], (faults, sent[0])
+    assert faults["watchdog_trips"] == 0
+    assert np.all(np.isfinite(plant["final_q"])) and np.all(np.isfinite(plant["final_v"]))
+    msgs = [deserialize_message(raw, JointState) for raw in states]
+    assert len(msgs) > 1500
+    assert all(np.all(np.isfinite(m.position)) and np.all(np.isfinite(m.velocity)) for m in msgs)
+    assert plant["timing"]["stale_fraction"] < 0.5  # the real commands still drove the loop
+
+
+# ------------------------------------------------------------------- start-up checks
+
+
+def _refused(
+    tmp: Path, env: dict[str, str], *args: str, pre: str = ""
+) -> subprocess.CompletedProcess:
+    code = (
+        f"import sys; {pre}\nfrom spacebot_ros.bringup import main\n"
+        f"sys.exit(main({[*args, '-p', str(CONFIG), '--duration', '0.3']!r}))"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60, cwd=ROOT
+    )
+
+
+def test_unwritable_bag_directory_is_refused_before_anything_starts(env, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    out = _refused(tmp_path, env, "--bag-root", str(blocker / "bags"))
+    assert out.returncode == 2, out.stderr
+    assert f"bag directory {blocker / 'bags'}" in out.stderr and "nothing was started" in out.stderr
+    assert "starting plant" not in out.stderr
+    out = _refused(tmp_path, env, "--bag-root", "/proc/spacebot_bags")  # read-only, even for root
+    assert out.returncode == 2 and "is not writable" in out.stderr, out.stderr
+
+
+def test_missing_interface_package_is_refused_before_anything_starts(env, tmp_path):
+    pre = "sys.modules['spacebot_msgs'] = None; sys.modules['spacebot_msgs.msg'] = None"
+    out = _refused(tmp_path, env, "--bag-root", str(tmp_path / "bags"), pre=pre)
+    assert out.returncode == 2, out.stderr
+    assert "interface package spacebot_msgs is not importable" in out.stderr
+    assert not (tmp_path / "bags").exists()
+
+
+def test_domain_with_another_spacebot_graph_is_refused_before_anything_starts(env, tmp_path):
+    import rclpy
+
+    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    os.environ.update({k: env[k] for k in saved})
+    try:
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        squatter = rclpy.create_node("controller", context=context)  # as another graph's
+    finally:
+        for k, v in saved.items():
+            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+    try:
+        out = _refused(tmp_path, env, "--bag-root", str(tmp_path / "bags"))
+    finally:
+        squatter.destroy_node()
+        context.try_shutdown()
+    assert out.returncode == 2, out.stderr
+    assert f"ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} already has spacebot node(s) controller" in (
+        out.stderr
+    )
+    assert not (tmp_path / "bags").exists()
+
+
+# -------------------------------------------------------- the nodes' checks, in process
+
+
+class _Reached(Exception):
+    """The finite input went on to the controller (its clock was set)."""
+
+
+def _controller_inputs(**bad: float) -> dict[str, np.ndarray]:
+    got = {"js": np.zeros(12), "twist": np.zeros(3), "pose": np.array([0, 0, 0, 1.0])}
+    got["ref"] = np.zeros(12)
+    for key, value in bad.items():
+        got[key] = got[key].copy()
+        got[key][1] = value
+    return got
+
+
+@pytest.mark.parametrize("key", ["js", "twist", "pose", "ref"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_controller_skips_and_counts_a_state_or_reference_with_a_non_finite_value(key, value):
+    from types import SimpleNamespace
+
+    pytest.importorskip("rclpy")
+    from spacebot_ros.nodes.controller import ControllerNode
+
+    def reached(_t_ns: int) -> None:
+        raise _Reached
+
+    node = SimpleNamespace(nonfinite=0, ctx=SimpleNamespace(sim_time=reached))
+    ControllerNode.on_state(node, 5_000_000, _controller_inputs(**{key: value}))
+    assert node.nonfinite == 1
+    with pytest.raises(_Reached):  # the same set, finite, is computed
+        ControllerNode.on_state(node, 5_000_000, _controller_inputs())
+    assert node.nonfinite == 1
+
+
+def test_plant_clips_torque_to_the_limit_and_counts_clipped_joint_steps():
+    from types import SimpleNamespace
+
+    pytest.importorskip("rclpy")
+    from spacebot_ros.nodes.plant import PlantNode
+
+    node = SimpleNamespace(limit=np.array([200.0, 200.0, 50.0, 50.0]), clipped=0)
+    out = PlantNode.clip(node, np.array([250.0, -200.0, -80.0, 49.0]))
+    assert np.array_equal(out, [200.0, -200.0, -50.0, 49.0])
+    assert node.clipped == 2  # at the limit exactly is not clipped
