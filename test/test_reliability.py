@@ -368,3 +368,29 @@ def test_plant_clips_torque_to_the_limit_and_counts_clipped_joint_steps():
     out = PlantNode.clip(node, np.array([250.0, -200.0, -80.0, 49.0]))
     assert np.array_equal(out, [200.0, -200.0, -50.0, 49.0])
     assert node.clipped == 2  # at the limit exactly is not clipped
+
+
+# ------------------------------------------------------------------ SIGKILL of the recorder
+
+
+def test_sigkilled_recorder_fails_the_run_and_bag_repair_recovers_what_it_wrote(env, tmp_path):
+    proc = _bringup(tmp_path, env, "--duration", "20.0")  # lockstep: deterministic content
+    seen = _wait_started(proc)
+    pids = _children(proc.pid)
+    time.sleep(4.0)  # several 1 MiB chunks reach the disk
+    os.kill(pids["recorder"], signal.SIGKILL)
+    _, rest = proc.communicate(timeout=120)
+    err = "".join(seen) + rest
+    assert proc.returncode == 1, err
+    assert "recorder" in err and "SIGKILL" in err, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    assert not (bag / "metadata.yaml").exists()  # the writer never closed
+    out = subprocess.run([sys.executable, "-m", "spacebot_ros.cli", "bag", "repair", str(bag)],
+                         capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert "recovered" in out.stdout
+    js = _stamps_ns(bag, JS) // 1_000_000
+    assert len(js) > 500, out.stdout
+    # What was recovered is every state from the first, without a gap.
+    assert np.array_equal(np.sort(js), np.arange(len(js)))
+    assert f"{JS} {len(js)}" in out.stdout
