@@ -38,7 +38,7 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS, topics_for_mode
 from spacebot_ros.nodes.common import LOOP_NODES, NODES, PROTOCOL, topic_name
 from spacebot_ros.params import ConfigError, Params, load_params
 from spacebot_ros.params.graph_schema import GRAPH_PARAMS
-from spacebot_ros.params.loader import check_value
+from spacebot_ros.params.loader import check_value, parse_override
 from spacebot_ros.params.schema import SCHEMA, SHARED
 from spacebot_ros.paths import default_params_file
 
@@ -118,18 +118,6 @@ def build_parser() -> argparse.ArgumentParser:
 # -------------------------------------------------------------------------- configuration
 
 
-def _parse_set(text: str) -> tuple[str, str, Any]:
-    if "=" not in text:
-        raise ConfigError([f"--set {text!r}: expected SECTION:KEY=VALUE"])
-    left, raw = text.split("=", 1)
-    section, key = left.split(":", 1) if ":" in left else (SHARED, left)
-    if section not in SCHEMA:
-        raise ConfigError(
-            [f"--set {text!r}: section {section!r} is not one of " + ", ".join(SCHEMA)]
-        )
-    return section, key, yaml.safe_load(raw)
-
-
 @dataclass
 class Config:
     """The validated run: parameters, the overrides to hand to the nodes, graph settings."""
@@ -147,7 +135,7 @@ def configure(args: argparse.Namespace) -> Config:
     graph_over: dict[str, Any] = {}
     problems: list[str] = []
     for text in args.set:
-        section, key, value = _parse_set(text)
+        section, key, value = parse_override(text)
         if section == SHARED and key in GRAPH_PARAMS and key not in SCHEMA[SHARED]:
             problem = check_value(GRAPH_PARAMS[key], value)
             if problem:

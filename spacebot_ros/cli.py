@@ -14,10 +14,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from spacebot_ros.params import ConfigError, Params, load_params
-from spacebot_ros.params.schema import SCHEMA, SHARED
+from spacebot_ros.params.loader import parse_override
+from spacebot_ros.params.schema import SHARED
 from spacebot_ros.paths import default_params_file
 
 EXIT_BAD_INPUT = 2
@@ -34,23 +33,12 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, help="simulated seconds (run.duration)")
 
 
-def _parse_override(text: str) -> tuple[str, str, Any]:
-    if "=" not in text:
-        raise ConfigError([f"--set {text!r}: expected SECTION:KEY=VALUE"])
-    left, raw = text.split("=", 1)
-    section, key = left.split(":", 1) if ":" in left else (SHARED, left)
-    if section not in SCHEMA:
-        raise ConfigError([f"--set {text!r}: section {section!r} is not one of "
-                           + ", ".join(SCHEMA)])
-    return section, key, yaml.safe_load(raw)
-
-
 def params_from_args(args: argparse.Namespace) -> Params:
     """Load and validate the files and overrides named on the command line."""
     files = args.params or [str(default_params_file())]
     overrides: dict[str, dict[str, Any]] = {}
     for text in args.set:
-        section, key, value = _parse_override(text)
+        section, key, value = parse_override(text)
         overrides.setdefault(section, {})[key] = value
     if args.duration is not None:
         overrides.setdefault(SHARED, {})["run.duration"] = float(args.duration)

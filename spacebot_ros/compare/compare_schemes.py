@@ -40,7 +40,8 @@ import numpy as np
 
 from spacebot_ros.analysis.paper_values import SCHEMES as PAPER_SCHEMES
 from spacebot_ros.params import ConfigError, load_params
-from spacebot_ros.params.schema import SCHEMA, SHARED
+from spacebot_ros.params.loader import parse_override
+from spacebot_ros.params.schema import SHARED
 from spacebot_ros.paths import config_dir
 
 PROG = "spacebot compare"
@@ -417,20 +418,6 @@ def _json_default(o: Any) -> Any:
 
 
 # --------------------------------------------------------------------------------- CLI
-def _parse_set(text: str) -> tuple[str, str, Any]:
-    import yaml
-
-    if "=" not in text:
-        raise ConfigError([f"--set {text!r}: expected SECTION:KEY=VALUE"])
-    left, raw = text.split("=", 1)
-    section, key = left.split(":", 1) if ":" in left else (SHARED, left)
-    if section not in SCHEMA:
-        raise ConfigError(
-            [f"--set {text!r}: section {section!r} is not one of " + ", ".join(SCHEMA)]
-        )
-    return section, key, yaml.safe_load(raw)
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
@@ -491,7 +478,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         extra: dict[str, dict[str, Any]] = {}
         for text in args.set:
-            section, key, value = _parse_set(text)
+            section, key, value = parse_override(text)
             extra.setdefault(section, {})[key] = value
         if args.duration is not None:
             extra.setdefault(SHARED, {})["run.duration"] = float(args.duration)
@@ -542,10 +529,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"wall time {wall:.1f} s for {len(results)} runs ({meta['cpu_time_s']:.1f} s of run "
         f"time in {meta['jobs']} processes); tables: {csv_path}, {json_path}"
     )
-    if not all(r["finite"] for r in results) or any(
-        math.isnan(x) for r in results for x in r["error_rms_deg"]
-    ):
+    if not all(r["finite"] for r in results):
         print(f"{PROG}: some runs diverged (non-finite state)", file=sys.stderr)
+    elif any(math.isnan(x) for r in results for x in r["error_rms_deg"]):
+        print(f"{PROG}: the metrics window holds no sample of these runs (run.metrics_window)",
+              file=sys.stderr)
     return 0
 
 

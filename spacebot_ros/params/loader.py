@@ -101,6 +101,19 @@ class Params:
         return Params(values, origin, dict(self.files))
 
 
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``SECTION:KEY=VALUE`` (or ``KEY=VALUE`` for a shared key) from a command line's --set;
+    the value is read as YAML, so 2.0, true and [1.0, 2.0] get their types."""
+    if "=" not in text:
+        raise ConfigError([f"--set {text!r}: expected SECTION:KEY=VALUE"])
+    left, raw = text.split("=", 1)
+    section, key = left.split(":", 1) if ":" in left else (SHARED, left)
+    if section not in SCHEMA:
+        raise ConfigError([f"--set {text!r}: section {section!r} is not one of "
+                           + ", ".join(SCHEMA)])
+    return section, key, yaml.safe_load(raw)
+
+
 def defaults() -> dict[str, dict[str, Any]]:
     return {sec: {k: copy.deepcopy(s.default) for k, s in specs.items()}
             for sec, specs in SCHEMA.items()}
