@@ -177,8 +177,9 @@ def test_a_hung_controller_trips_the_watchdog_and_bringup_fails_naming_it(env, t
     plant = json.loads((tmp_path / "result.json").read_text())["reports"]["plant"]
     faults = plant["faults"]
     assert faults["watchdog_trips"] == 1 and faults["watchdog_active"]
-    # stopped before the end: the watchdog held the rest, at least the 2 s bringup allows
-    assert 2000 <= faults["watchdog_steps"] <= plant["steps"] - 500 < 8000 - 1000, faults
+    # stopped before the end: the watchdog held the rest for the ~2 s bringup allows (in
+    # steps: fewer than 2000 when a loaded machine makes the 1 ms timer skip periods)
+    assert 1000 <= faults["watchdog_steps"] <= plant["steps"] - 500 < 8000 - 1000, faults
     assert not _alive(pids["controller"])
 
 
