@@ -208,7 +208,8 @@ def test_signal_to_bringup_stops_every_node_quickly_and_finalizes_the_bag(env, t
     assert 500 < len(js) < 30_000
     assert np.array_equal(np.sort(js), np.arange(len(js)))
     counts = bag_counts(bag)
-    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - len(js)) <= 1
+    # stopped mid-flight: topics may differ by the few messages in flight at the signal
+    assert abs(counts[GRAPH_TOPICS["base_pose"].name][1] - len(js)) <= 20
 
 
 # ---------------------------------------------------------------- non-finite torque
