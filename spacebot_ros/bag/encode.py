@@ -129,8 +129,14 @@ class TemplateEncoder:
             self.nsec_at = self._find(struct.pack("<I", self._NSEC))
         self.fmt = "<" + "d" * n_values
         self.n = n_values
-        contiguous = all(b - a == 8 for a, b in zip(self.offsets, self.offsets[1:], strict=False))
-        self.contiguous_at = self.offsets[0] if contiguous and self.offsets else None
+        # Consecutive values that sit back to back in the message are patched in one slice.
+        self.runs: list[tuple[int, int, int]] = []  # (byte offset, first value, count)
+        for i, at in enumerate(self.offsets):
+            last = self.runs[-1] if self.runs else None
+            if last is not None and last[0] + 8 * last[2] == at and last[1] + last[2] == i:
+                self.runs[-1] = (last[0], last[1], last[2] + 1)
+            else:
+                self.runs.append((at, i, 1))
 
     def _find(self, needle: bytes) -> int:
         at = self.template.find(needle)
@@ -143,12 +149,11 @@ class TemplateEncoder:
         if self.stamped:
             struct.pack_into("<I", buf, self.sec_at, t_ns // 1_000_000_000)
             struct.pack_into("<I", buf, self.nsec_at, t_ns % 1_000_000_000)
-        if self.contiguous_at is not None:
-            at = self.contiguous_at
-            buf[at:at + 8 * self.n] = np.asarray(values, "<f8").tobytes()
-        else:
-            for at, value in zip(self.offsets, values, strict=True):
-                struct.pack_into("<d", buf, at, value)
+        raw = np.asarray(values, "<f8").tobytes()
+        if len(raw) != 8 * self.n:
+            raise ValueError(f"expected {self.n} values, got {len(raw) // 8}")
+        for at, first, count in self.runs:
+            buf[at:at + 8 * count] = raw[8 * first:8 * (first + count)]
         return bytes(buf)
 
 
