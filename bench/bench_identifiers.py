@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from spacebot_ros.core.identifiers import Identifier, make_identifier
+from spacebot_ros.identification.rls import Identifier, make_identifier
 
 KINDS: dict[str, dict[str, float]] = {
     "rls": {},

@@ -13,13 +13,13 @@ import argparse
 import time
 from pathlib import Path
 
-from spacebot_ros.core.arns import ArnsPlanner
-from spacebot_ros.core.baseline import HoldPlanner
-from spacebot_ros.core.factory import make_planner
-from spacebot_ros.core.plant import Measurement, Plant
-from spacebot_ros.core.rns import RnsPlanner
-from spacebot_ros.core.tracking import ComputedTorqueController
+from spacebot_ros.control.tracking import ComputedTorqueController
+from spacebot_ros.dynamics.plant import Measurement, Plant
+from spacebot_ros.factory import make_planner
 from spacebot_ros.params import load_params
+from spacebot_ros.planning.arns import ArnsPlanner
+from spacebot_ros.planning.hold import HoldPlanner
+from spacebot_ros.planning.rns import RnsPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
 

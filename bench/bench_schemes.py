@@ -34,8 +34,8 @@ from spacebot_ros.compare.compare_schemes import (  # noqa: E402
     paper_scenario,
     preset_file,
 )
-from spacebot_ros.core.adaptive import AdaptiveController  # noqa: E402
-from spacebot_ros.core.joint_control import JointController, PSOSettings, Scheme  # noqa: E402
+from spacebot_ros.control.adaptive import AdaptiveController  # noqa: E402
+from spacebot_ros.control.joint_control import JointController, PSOSettings, Scheme  # noqa: E402
 from spacebot_ros.params import load_params  # noqa: E402
 
 N = 4

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spacebot_ros.core.plant import Plant
+from spacebot_ros.dynamics.plant import Plant
 from spacebot_ros.params import load_params
 from spacebot_ros.sim.simulator import Simulator
 

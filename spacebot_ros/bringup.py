@@ -300,7 +300,7 @@ def overrides_yaml(cfg: Config, extra: Mapping[str, Mapping[str, Any]]) -> str:
 
 @dataclass
 class GraphResult:
-    """What a graph run gave, shaped like SimResult so cli.format_summary prints it."""
+    """What a graph run gave, shaped like SimResult so sim.summary.format_summary prints it."""
 
     bag: Path | None
     steps: int
@@ -321,7 +321,7 @@ def bag_metrics(bag: Path, params: Params, names: Mapping[str, str]) -> dict[str
     import numpy as np
     from rosbags.highlevel import AnyReader
 
-    from spacebot_ros.core.metrics import WindowStats
+    from spacebot_ros.metrics import WindowStats
 
     lo, hi = params.shared["run.metrics_window"]
     n = len(params.shared["robot.joint_names"])
@@ -839,7 +839,7 @@ def domain_peers(names: Sequence[str], seconds: float) -> list[str]:
 
 def execute(run: Bringup) -> int:
     from spacebot_ros.bag.writer import new_run_dir
-    from spacebot_ros.cli import format_summary
+    from spacebot_ros.sim.summary import format_summary
 
     params = run.params
 
@@ -929,7 +929,7 @@ def summarize(
     nan = {
         "mean": [math.nan] * len(run.params.shared["robot.joint_names"]),
         "rms": [math.nan] * len(run.params.shared["robot.joint_names"]),
-        "count": 0,  # no bag (--no-record): cli.format_summary says there is no sample
+        "count": 0,  # no bag (--no-record): format_summary says there is no sample
     }
     metrics.update(
         {

@@ -12,76 +12,17 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
-from spacebot_ros.params import ConfigError, Params, load_params
-from spacebot_ros.params.loader import parse_override
-from spacebot_ros.params.schema import SHARED
-from spacebot_ros.paths import default_params_file
+from spacebot_ros.params import ConfigError
+from spacebot_ros.params.arguments import add_params_arguments, params_from_args
+from spacebot_ros.sim.summary import format_summary
 
 EXIT_BAD_INPUT = 2
-
-
-def add_params_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options every command that runs a scenario shares."""
-    parser.add_argument("--params", "-p", action="append", metavar="FILE", default=None,
-                        help="ROS 2 parameter YAML file; repeat to layer files (later wins). "
-                             f"Default: {default_params_file()}")
-    parser.add_argument("--set", action="append", default=[], metavar="SECTION:KEY=VALUE",
-                        help="override one parameter, e.g. plant:disturbance.enabled=false or "
-                             "run.duration=2.0 (shared keys need no section)")
-    parser.add_argument("--duration", type=float, help="simulated seconds (run.duration)")
-
-
-def params_from_args(args: argparse.Namespace) -> Params:
-    """Load and validate the files and overrides named on the command line."""
-    files = args.params or [str(default_params_file())]
-    overrides: dict[str, dict[str, Any]] = {}
-    for text in args.set:
-        section, key, value = parse_override(text)
-        overrides.setdefault(section, {})[key] = value
-    if args.duration is not None:
-        overrides.setdefault(SHARED, {})["run.duration"] = float(args.duration)
-    return load_params(files, overrides)
 
 
 def _print_progress(t: float, duration: float, rtf: float, omega: float) -> None:
     print(f"  t = {t:7.2f} / {duration:.2f} s   {rtf:6.1f}x real time   "
           f"|omega0| = {omega * 57.29577951308232:8.4f} deg/s", file=sys.stderr, flush=True)
-
-
-def format_summary(result: Any) -> str:
-    """A short, readable table of what the run gave."""
-    m = result.metrics
-    lo, hi = m["window_s"]
-    err = m["tracking_error_deg"]
-    om = m["omega0_deg_s"]
-    head = [
-        f"run        : {result.bag or '(no bag written)'}",
-        f"simulated  : {result.sim_time:.3f} s in {result.steps} steps, wall {result.wall_time:.2f}"
-        f" s ({result.real_time_factor:.1f}x real time)",
-    ]
-    if err["count"] == 0:
-        return "\n".join(head + [
-            f"metrics    : the window {lo:g}-{hi:g} s holds no sample of this "
-            f"{result.sim_time:g} s run (set run.metrics_window)",
-            f"  base attitude drift: {m['alpha_drift_deg']:.3f} deg"])
-    lines = [
-        f"run        : {result.bag or '(no bag written)'}",
-        f"simulated  : {result.sim_time:.3f} s in {result.steps} steps, wall {result.wall_time:.2f}"
-        f" s ({result.real_time_factor:.1f}x real time)",
-        f"metrics over {lo:g}-{hi:g} s (paper Tables 3-6):",
-        "  joint            " + "".join(f"{f'j{i + 1}':>10}" for i in range(len(err["mean"]))),
-        "  mean error (deg) " + "".join(f"{x:10.4f}" for x in err["mean"]),
-        "  rms error (deg)  " + "".join(f"{x:10.4f}" for x in err["rms"]),
-        f"  spacecraft omega0: mean {om['mean'][0]:.4f}  mean|.| {om['mean_abs'][0]:.4f}  "
-        f"rms {om['rms'][0]:.4f} deg/s",
-        f"  base attitude drift: {m['alpha_drift_deg']:.3f} deg   saturated joint-steps: "
-        f"{m['saturated_joint_steps']}",
-        "momentum drift (relative): " + ", ".join(f"{k} {v:.1e}" for k, v in
-                                                  result.momentum_drift.items()),
-    ]
-    return "\n".join(lines)
 
 
 def sim_main(argv: Sequence[str] | None = None) -> int:

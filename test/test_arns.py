@@ -13,11 +13,11 @@ import pytest
 from spacebot_ros import msg_schemas
 from spacebot_ros.bag import encode
 from spacebot_ros.compare import plan_compare as pc
-from spacebot_ros.core.arns import ArnsPlanner
-from spacebot_ros.core.factory import make_planner
-from spacebot_ros.core.plant import Plant
-from spacebot_ros.core.tracking import ComputedTorqueController
+from spacebot_ros.control.tracking import ComputedTorqueController
+from spacebot_ros.dynamics.plant import Plant
+from spacebot_ros.factory import make_planner
 from spacebot_ros.params import ConfigError, load_params
+from spacebot_ros.planning.arns import ArnsPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "config" / "default.yaml"

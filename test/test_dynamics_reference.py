@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from planar_reference import PlanarReference
 
-from spacebot_ros.core.model import PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.model import PayloadParams, RobotModel, RobotParams
 
 ROBOT = RobotParams(500.0, 500.0, 0.4, (10.0, 11.0, 9.0, 10.5), (0.5, 0.6, 0.4, 0.55),
                     (0.25, 0.2, 0.3, 0.25), (0.25, 0.3, 0.2, 0.25))

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spacebot_ros.core.identifiers import (
+from spacebot_ros.identification.rls import (
     RLS,
     ForgettingRLS,
     Identifier,

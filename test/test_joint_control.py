@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from scipy.special import expit
 
-from spacebot_ros.core.joint_control import JointController, PSOSettings, Scheme
-from spacebot_ros.core.networks import ELMFeatures, RBFFeatures, input_scale
+from spacebot_ros.control.joint_control import JointController, PSOSettings, Scheme
+from spacebot_ros.control.networks import ELMFeatures, RBFFeatures, input_scale
 
 M_PLANT = 2.0
 K, GAMMA, E_MAX, PHI, LAM = 5.0, 20.0, 2.0, 0.02, 2.0

@@ -31,8 +31,8 @@ import numpy as np
 import pytest
 
 from spacebot_ros.compare.compare_schemes import merge, paper_scenario, preset_file
-from spacebot_ros.core.adaptive import axis_inertias
-from spacebot_ros.core.model import N_BASE
+from spacebot_ros.control.adaptive import axis_inertias
+from spacebot_ros.dynamics.model import N_BASE
 from spacebot_ros.params import load_params
 
 DURATION = 2.0

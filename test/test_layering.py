@@ -1,4 +1,10 @@
-"""Layering stays honest: the core and the analysis never import rclpy."""
+"""Layering stays honest: the algorithm rooms never import rclpy, and imports only run downwards.
+
+The rooms, lowest first: ``dynamics`` (model, plant, momentum map) < ``identification`` (RLS
+family, readings) < ``interfaces`` < ``planning``, ``control`` (siblings: neither imports the
+other) < ``factory`` < ``sim``. ``metrics``, ``params`` and ``bag`` stand beside them and import
+none of them; ``runinfo`` and ``bag`` (provenance, recording) sit below the algorithms.
+"""
 
 import ast
 import subprocess
@@ -8,7 +14,13 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "spacebot_ros"
-PURE = ["core", "params", "bag", "sim", "analysis"]
+PURE = ["dynamics", "identification", "planning", "control", "params", "bag", "sim", "analysis"]
+PURE_MODULES = ["interfaces.py", "factory.py", "metrics.py"]
+
+# room -> rank; a module may import rooms of a lower rank (and its own room) only.
+RANK = {"paths": 0, "msg_schemas": 0, "metrics": 0, "params": 0, "runinfo": 1, "bag": 2,
+        "dynamics": 3, "identification": 4, "interfaces": 5, "planning": 6, "control": 6,
+        "factory": 7, "sim": 8}
 
 
 def _imports(path: Path) -> set[str]:
@@ -16,21 +28,45 @@ def _imports(path: Path) -> set[str]:
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            names |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
     return names
 
 
-@pytest.mark.parametrize("sub", PURE)
+def _room(path: Path) -> str:
+    rel = path.relative_to(PKG)
+    return rel.parts[0].removesuffix(".py")
+
+
+@pytest.mark.parametrize("sub", PURE + PURE_MODULES)
 def test_pure_layers_have_no_rclpy_import(sub):
-    files = list((PKG / sub).rglob("*.py"))
-    offenders = [str(f) for f in files if "rclpy" in _imports(f)]
+    files = list((PKG / sub).rglob("*.py")) if (PKG / sub).is_dir() else [PKG / sub]
+    offenders = [str(f) for f in files if any(n.split(".")[0] == "rclpy" for n in _imports(f))]
     assert not offenders, offenders
 
 
+@pytest.mark.parametrize("room", sorted(RANK))
+def test_imports_run_downwards_only(room):
+    base = PKG / room
+    files = list(base.rglob("*.py")) if base.is_dir() else [base.with_suffix(".py")]
+    assert files, room
+    bad = []
+    for f in files:
+        for name in _imports(f):
+            parts = name.split(".")
+            if parts[0] != "spacebot_ros" or len(parts) < 2:
+                continue
+            target = parts[1]
+            if target == room:
+                continue
+            if target not in RANK or RANK[target] >= RANK[room]:
+                bad.append(f"{f.relative_to(PKG)} imports {name}")
+    assert not bad, bad
+
+
 def test_importing_the_simulator_loads_no_rclpy():
-    code = ("import sys, spacebot_ros.sim.simulator, spacebot_ros.core.plant;"
+    code = ("import sys, spacebot_ros.sim.simulator, spacebot_ros.dynamics.plant;"
             "print('rclpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, check=True)

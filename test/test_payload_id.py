@@ -5,14 +5,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spacebot_ros.core.factory import make_planner
-from spacebot_ros.core.model import PayloadParams, RobotModel, RobotParams
-from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia
-from spacebot_ros.core.payload_id import PayloadIdentifier
-from spacebot_ros.core.plant import Plant
-from spacebot_ros.core.rns import measured_q, measured_v
-from spacebot_ros.core.tracking import ComputedTorqueController
+from spacebot_ros.control.tracking import ComputedTorqueController
+from spacebot_ros.dynamics.model import PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia
+from spacebot_ros.dynamics.plant import Plant
+from spacebot_ros.factory import make_planner
+from spacebot_ros.identification.payload import PayloadIdentifier
 from spacebot_ros.params import load_params
+from spacebot_ros.planning.rns import measured_q, measured_v
 
 DEFAULT_YAML = Path(__file__).resolve().parents[1] / "config" / "default.yaml"
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from spacebot_ros.core.plant import JointDisturbance, Plant
+from spacebot_ros.dynamics.plant import JointDisturbance, Plant
 
 
 def _plant(params, **plant_overrides):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spacebot_ros.core.pso import PRESETS, PSO
+from spacebot_ros.control.pso import PRESETS, PSO
 
 
 def sphere(x: np.ndarray) -> np.ndarray:

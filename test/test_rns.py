@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from spacebot_ros.core.model import PayloadParams, RobotModel, RobotParams
-from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia, damped_pinv_row
-from spacebot_ros.core.plant import Plant
-from spacebot_ros.core.rns import (
+from spacebot_ros.dynamics.model import PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia, damped_pinv_row
+from spacebot_ros.dynamics.plant import Plant
+from spacebot_ros.planning.rns import (
     PinvSettings,
     ReferenceIntegrator,
     RnsPlanner,

@@ -5,7 +5,7 @@ definitions stored in it (MCAP schemas), so our own messages (Momentum, Identifi
 decode without spacebot_msgs being built and a bag from another revision still reads with
 the definitions it was written with. No rclpy, no pinocchio, no PyYAML: rosbags, numpy only.
 
-Metrics are those the simulator computes live (``spacebot_ros.core.metrics.WindowStats``),
+Metrics are those the simulator computes live (``spacebot_ros.metrics.WindowStats``),
 fed from the bag: the joint error ``e = θ − q_d`` pairs each ``/spacebot/joint_states`` with the
 ``/spacebot/reference`` of the same header stamp (step k), and ``ω0`` is
 ``/spacebot/base_twist`` ``twist.angular.z``; both are timed by their header stamps, so a
@@ -26,7 +26,7 @@ from rosbags.highlevel import AnyReader
 
 from spacebot_ros.analysis.series import KeptSeries
 from spacebot_ros.bag.topics import RUN_INFO_KEY, TOPICS
-from spacebot_ros.core.metrics import WindowStats
+from spacebot_ros.metrics import WindowStats
 
 SHARED_SECTION = "/**"  # the shared section of the parameter files (params.schema.SHARED)
 MOMENTUM_TYPE = "spacebot_msgs/msg/Momentum"

@@ -97,9 +97,9 @@ CASE_BY_NAME = {c.name: c for c in CASES}
 # --------------------------------------------------------------------------- one run
 def build_planner(params: Params, oracle: bool) -> Any:
     """The planner of a case; only the oracle is handed the plant's payload (and capture time)."""
-    from spacebot_ros.core.factory import make_planner
-    from spacebot_ros.core.model import PayloadParams
-    from spacebot_ros.core.rns import RnsPlanner
+    from spacebot_ros.dynamics.model import PayloadParams
+    from spacebot_ros.factory import make_planner
+    from spacebot_ros.planning.rns import RnsPlanner
 
     node = params.node("planner")
     if not oracle:
@@ -110,7 +110,7 @@ def build_planner(params: Params, oracle: bool) -> Any:
 
 
 def build_controller(params: Params, kp: float = CT_KP, kd: float = CT_KD) -> Any:
-    from spacebot_ros.core.tracking import ComputedTorqueController
+    from spacebot_ros.control.tracking import ComputedTorqueController
 
     return ComputedTorqueController(params.node("controller"), kp=kp, kd=kd)
 
@@ -259,7 +259,7 @@ def recording_simulator(params: Params, planner: Any, controller: Any, diag_ever
 # --------------------------------------------------------------------------- parameters
 def scenario_params(args: argparse.Namespace, scenario: str) -> Params:
     """The validated parameters of a scenario: the files given (+ the capture file)."""
-    from spacebot_ros.cli import params_from_args
+    from spacebot_ros.params.arguments import params_from_args
     from spacebot_ros.paths import default_params_file
 
     ns = copy.copy(args)
@@ -380,11 +380,12 @@ def identifiability(
     error of Theta-hat, the window's residual RMS against the RMS of omega0 itself (Theta-hat
     fits the data), and |a-hat| / |a| of each identifier.
     """
-    from spacebot_ros.core.arns import ArnsPlanner, ThetaIdentifier, identifier_options
-    from spacebot_ros.core.model import PayloadParams, RobotParams
-    from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia
-    from spacebot_ros.core.plant import Plant
-    from spacebot_ros.core.rns import measured_q
+    from spacebot_ros.dynamics.model import PayloadParams, RobotParams
+    from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia
+    from spacebot_ros.dynamics.plant import Plant
+    from spacebot_ros.identification.theta import ThetaIdentifier, identifier_options
+    from spacebot_ros.planning.arns import ArnsPlanner
+    from spacebot_ros.planning.rns import measured_q
 
     over: dict[str, Any] = {"kind": "arns", "reading": "theta", "identifier.kind": "sw_rls"}
     if window is not None:
@@ -481,7 +482,7 @@ def format_identifiability(rows: list[dict[str, Any]]) -> str:
 
 # --------------------------------------------------------------------------- command line
 def build_parser() -> argparse.ArgumentParser:
-    from spacebot_ros.cli import add_params_arguments
+    from spacebot_ros.params.arguments import add_params_arguments
 
     parser = argparse.ArgumentParser(
         prog=PROG,

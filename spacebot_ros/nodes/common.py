@@ -276,7 +276,7 @@ def measurement_from(
     """The core's Measurement from the joint state values (position, velocity, effort), the
     base twist (v0x, v0y, omega0) and the base pose (x0, y0, alpha): the planner and the
     controller see what the simulator hands them (spec section 7)."""
-    from spacebot_ros.core.plant import Measurement
+    from spacebot_ros.dynamics.plant import Measurement
 
     n = len(js) // 3
     step = time_.step_of(t_ns)
@@ -305,7 +305,7 @@ class PoseInput:
 
 
 def reference_from(time_: StepTime, t_ns: int, values: np.ndarray):
-    from spacebot_ros.core.interfaces import Reference
+    from spacebot_ros.interfaces import Reference
 
     n = len(values) // 3
     return Reference(

@@ -51,7 +51,7 @@ class ControllerNode(GraphNode):
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
-        from spacebot_ros.core.factory import make_controller  # here: --help needs no Pinocchio
+        from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
         from spacebot_ros.nodes.codec import LoopCodecs
 
         self.controller = make_controller(ctx.params)

@@ -48,7 +48,7 @@ class PlannerNode(GraphNode):
         from spacebot_msgs.msg import IdentifierState
         from trajectory_msgs.msg import JointTrajectory
 
-        from spacebot_ros.core.factory import make_planner  # here: --help needs no Pinocchio
+        from spacebot_ros.factory import make_planner  # here: --help needs no Pinocchio
         from spacebot_ros.nodes.codec import LoopCodecs
 
         self.planner = make_planner(ctx.params)

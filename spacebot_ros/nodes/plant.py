@@ -27,7 +27,7 @@ from spacebot_ros.nodes import common
 from spacebot_ros.nodes.common import EXIT_FAILED, GraphNode, NodeContext
 
 if TYPE_CHECKING:
-    from spacebot_ros.core.plant import Measurement
+    from spacebot_ros.dynamics.plant import Measurement
 
 DESCRIPTION = (
     "Plant node: the free-floating robot (core.plant.Plant) stepped at run.dt in "
@@ -58,7 +58,7 @@ class PlantNode(GraphNode):
         from spacebot_msgs.msg import Momentum
         from std_msgs.msg import Float64MultiArray
 
-        from spacebot_ros.core.plant import Plant  # here: --help needs no Pinocchio
+        from spacebot_ros.dynamics.plant import Plant  # here: --help needs no Pinocchio
         from spacebot_ros.nodes.codec import LoopCodecs, momentum_codec
 
         p = ctx.params

@@ -19,10 +19,10 @@ import numpy as np
 from spacebot_ros.bag import encode
 from spacebot_ros.bag.topics import TOPICS
 from spacebot_ros.bag.writer import RunBag, new_run_dir
-from spacebot_ros.core.factory import make_controller, make_planner
-from spacebot_ros.core.interfaces import Controller, Planner
-from spacebot_ros.core.metrics import WindowStats
-from spacebot_ros.core.plant import Plant
+from spacebot_ros.dynamics.plant import Plant
+from spacebot_ros.factory import make_controller, make_planner
+from spacebot_ros.interfaces import Controller, Planner
+from spacebot_ros.metrics import WindowStats
 from spacebot_ros.params import Params
 from spacebot_ros.runinfo import run_info_json, run_summary_json
 

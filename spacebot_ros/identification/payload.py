@@ -25,35 +25,12 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.core.identifiers import Identifier, make_identifier
-from spacebot_ros.core.momentum_map import MomentumMap, PayloadInertia
+from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia
+from spacebot_ros.identification.rls import Identifier, identifier_for_rows
 
 N_PARAMS = 7  # m, h_x, h_y, J, P0x, P0y, L0
 ROWS_PER_STEP = 3
 PARAM_NAMES = ("m", "m_cx", "m_cy", "J", "P0x", "P0y", "L0")
-
-
-def identifier_for_rows(
-    kind: str,
-    p: int,
-    rows_per_step: int,
-    *,
-    window: int,
-    lam: float,
-    delta: float,
-    pn_max: float | None,
-    theta0: np.ndarray,
-) -> Identifier:
-    """An identifier whose window / forgetting are per control step of ``rows_per_step`` rows."""
-    if kind == "sw_rls":
-        return make_identifier(
-            kind, p, 1, window=window * rows_per_step, delta=delta, theta0=theta0
-        )
-    if kind == "forgetting":
-        return make_identifier(
-            kind, p, 1, lam=lam ** (1.0 / rows_per_step), delta=delta, theta0=theta0, pn_max=pn_max
-        )
-    return make_identifier(kind, p, 1, delta=delta, theta0=theta0)
 
 
 class PayloadIdentifier:

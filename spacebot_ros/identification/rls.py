@@ -554,3 +554,26 @@ def make_identifier(kind: str, p: int, n_out: int, **params: Any) -> Identifier:
             f"allowed: {', '.join(cls.param_names)}"
         )
     return cls(p, n_out, **params)
+
+
+def identifier_for_rows(
+    kind: str,
+    p: int,
+    rows_per_step: int,
+    *,
+    window: int,
+    lam: float,
+    delta: float,
+    pn_max: float | None,
+    theta0: np.ndarray,
+) -> Identifier:
+    """An identifier whose window / forgetting are per control step of ``rows_per_step`` rows."""
+    if kind == "sw_rls":
+        return make_identifier(
+            kind, p, 1, window=window * rows_per_step, delta=delta, theta0=theta0
+        )
+    if kind == "forgetting":
+        return make_identifier(
+            kind, p, 1, lam=lam ** (1.0 / rows_per_step), delta=delta, theta0=theta0, pn_max=pn_max
+        )
+    return make_identifier(kind, p, 1, delta=delta, theta0=theta0)

@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.core.interfaces import ControlOutput, Reference, saturate
-from spacebot_ros.core.model import N_BASE, RobotModel, RobotParams
-from spacebot_ros.core.plant import Measurement
+from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.interfaces import ControlOutput, Reference, saturate
 
 
 class ComputedTorqueController:

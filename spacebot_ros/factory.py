@@ -6,11 +6,12 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from spacebot_ros.core.adaptive import SCHEME_KINDS, AdaptiveController
-from spacebot_ros.core.arns import ArnsPlanner
-from spacebot_ros.core.baseline import HoldPlanner, PdController
-from spacebot_ros.core.interfaces import Controller, Planner
-from spacebot_ros.core.rns import RnsPlanner
+from spacebot_ros.control.adaptive import SCHEME_KINDS, AdaptiveController
+from spacebot_ros.control.pd import PdController
+from spacebot_ros.interfaces import Controller, Planner
+from spacebot_ros.planning.arns import ArnsPlanner
+from spacebot_ros.planning.hold import HoldPlanner
+from spacebot_ros.planning.rns import RnsPlanner
 
 PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {
     "hold": HoldPlanner,

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.core.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
 
 
 class JointDisturbance:

@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from spacebot_ros.core.plant import Measurement
+from spacebot_ros.dynamics.plant import Measurement
 
 
 @dataclass

@@ -23,15 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.core.interfaces import Reference
-from spacebot_ros.core.model import PayloadParams, RobotParams
-from spacebot_ros.core.momentum_map import (
+from spacebot_ros.dynamics.model import PayloadParams, RobotParams
+from spacebot_ros.dynamics.momentum_map import (
     MomentumMap,
     MomentumRows,
     PayloadInertia,
     damped_pinv_row,
 )
-from spacebot_ros.core.plant import Measurement
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.interfaces import Reference
 
 __all__ = [
     "PinvSettings",

@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from spacebot_ros.core.interfaces import ControlOutput, Reference
-from spacebot_ros.core.joint_control import JointController, LawEval, PSOSettings, Scheme
-from spacebot_ros.core.model import N_BASE, RobotModel, RobotParams
-from spacebot_ros.core.plant import Measurement
+from spacebot_ros.control.joint_control import JointController, LawEval, PSOSettings, Scheme
+from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.interfaces import ControlOutput, Reference
 
 
 def axis_inertias(model: RobotModel, q: np.ndarray, mode: str) -> np.ndarray:

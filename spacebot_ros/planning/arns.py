@@ -27,13 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.core.identifiers import Identifier
-from spacebot_ros.core.interfaces import Reference
-from spacebot_ros.core.model import RobotParams
-from spacebot_ros.core.momentum_map import MomentumMap
-from spacebot_ros.core.payload_id import PayloadIdentifier, identifier_for_rows
-from spacebot_ros.core.plant import Measurement
-from spacebot_ros.core.rns import (
+from spacebot_ros.dynamics.model import RobotParams
+from spacebot_ros.dynamics.momentum_map import MomentumMap
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.identification.payload import PayloadIdentifier
+from spacebot_ros.identification.theta import ThetaIdentifier, identifier_options
+from spacebot_ros.interfaces import Reference
+from spacebot_ros.planning.rns import (
     PinvSettings,
     ReferenceIntegrator,
     feedback_rates,
@@ -43,40 +43,6 @@ from spacebot_ros.core.rns import (
 
 READINGS = ("nominal", "theta", "payload")
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
-
-
-def identifier_options(params: Mapping[str, Any]) -> dict[str, Any]:
-    """Window (steps), forgetting factor (per step), delta and PN clamp from the parameters."""
-    pn_max = float(params["identifier.pn_max"])
-    return {
-        "window": int(params["identifier.window"]),
-        "lam": float(params["identifier.lambda"]),
-        "delta": float(params["identifier.delta"]),
-        "pn_max": pn_max if pn_max > 0 else None,
-    }
-
-
-class ThetaIdentifier:
-    """The paper's reading: identify Theta = [c; a] from omega0 = c - a^T thetadot (Eq. 17).
-
-    One regressor row per control step, Psi = [1, -thetadot], Phi = omega0. Theta varies with
-    theta (a = H_omega_phi^T / H_omega), which is what the window of SW-RLS is meant to track.
-    """
-
-    def __init__(self, kind: str, n_joints: int, theta0: np.ndarray, **opts: Any) -> None:
-        self.kind = kind
-        self.ident: Identifier = identifier_for_rows(kind, n_joints + 1, 1, theta0=theta0, **opts)
-
-    def update(self, theta_dot: np.ndarray, omega0: float) -> np.ndarray:
-        """Absorb one sample; return Theta-hat = [c, a_1..a_n]."""
-        psi = np.empty(len(theta_dot) + 1)
-        psi[0] = 1.0
-        np.negative(theta_dot, out=psi[1:])
-        return self.ident.update(psi, (omega0,))[:, 0]
-
-    @property
-    def estimate(self) -> np.ndarray:
-        return self.ident.estimate[:, 0]
 
 
 class ArnsPlanner:

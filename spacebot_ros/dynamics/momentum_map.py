@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from spacebot_ros.core.model import N_BASE, PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.model import N_BASE, PayloadParams, RobotModel, RobotParams
 
 
 @dataclass(frozen=True)

@@ -1,1 +1,0 @@
-"""Pure algorithms (numpy, scipy, Pinocchio): no rclpy import may appear below this package."""
