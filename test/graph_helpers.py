@@ -104,7 +104,7 @@ class LiveSubscriber:
         from rclpy.experimental import EventsExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        from spacebot_ros.bringup import FASTDDS_PROFILE
+        from spacebot_ros.bringup.environment import FASTDDS_PROFILE
 
         # bringup's discovery profile: this participant keeps announcing itself while the
         # nodes start, so they find it before the first step (graph.md, discovery start-up).

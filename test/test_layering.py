@@ -18,9 +18,9 @@ PURE = ["dynamics", "identification", "planning", "control", "params", "bag", "s
 PURE_MODULES = ["interfaces.py", "factory.py", "metrics.py"]
 
 # room -> rank; a module may import rooms of a lower rank (and its own room) only.
-RANK = {"paths": 0, "msg_schemas": 0, "metrics": 0, "params": 0, "runinfo": 1, "bag": 2,
-        "dynamics": 3, "identification": 4, "interfaces": 5, "planning": 6, "control": 6,
-        "factory": 7, "sim": 8}
+RANK = {"paths": 0, "msg_schemas": 0, "metrics": 0, "params": 1, "runinfo": 2, "bag": 3,
+        "dynamics": 4, "identification": 5, "interfaces": 6, "planning": 7, "control": 7,
+        "factory": 8, "sim": 9}
 
 
 def _imports(path: Path) -> set[str]:

@@ -21,8 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.nodes import common
-from spacebot_ros.nodes.common import GraphNode, NodeContext, StampJoin, f64, set_stamp
+from spacebot_ros.nodes import diagnostics, runtime
+from spacebot_ros.nodes.convert import f64, set_stamp
+from spacebot_ros.nodes.runtime import GraphNode, NodeContext
+from spacebot_ros.nodes.state_input import PlantStateInput
 
 DESCRIPTION = (
     "Controller node: plant state and reference in, /spacebot/torque_cmd "
@@ -45,14 +47,10 @@ def pso_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
 class ControllerNode(GraphNode):
     def __init__(self, ctx: NodeContext) -> None:
         super().__init__(ctx)
-        from geometry_msgs.msg import PoseStamped, TwistStamped
-        from sensor_msgs.msg import JointState
         from spacebot_msgs.msg import ControllerTerms, PsoState
         from std_msgs.msg import Float64MultiArray
-        from trajectory_msgs.msg import JointTrajectory
 
         from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
-        from spacebot_ros.nodes.codec import LoopCodecs
 
         self.controller = make_controller(ctx.params)
         self.offers = callable(getattr(self.controller, "diagnostics", None))
@@ -60,46 +58,28 @@ class ControllerNode(GraphNode):
         self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
         self.pso_type = PsoState
         self.pso_pub = ctx.publisher("pso_state", PsoState)
-        self.diag_pub = ctx.publisher("diagnostics", common.diagnostics_type(), expect=False)
-        names = ctx.params["robot.joint_names"]
-        self.codecs = c = LoopCodecs(names)
-        n = len(names)
-        self.inputs = {
-            **common.plant_inputs(c, n),
-            "ref": common.LoopInput("reference", c.reference, JointTrajectory, n),
-        }
-        self.pose = common.PoseInput()
-        self.join = StampJoin(("js", "twist", "pose", "ref"), self.on_state)
-        for key, topic, msg_type in (
-            ("js", "joint_states", JointState),
-            ("twist", "base_twist", TwistStamped),
-            ("pose", "base_pose", PoseStamped),
-            ("ref", "reference", JointTrajectory),
-        ):
-            ctx.subscription(topic, msg_type, self.join.feed(key, self.inputs[key]), raw=True)
+        self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
+        self.state = PlantStateInput(ctx, self.on_state, with_reference=True)
+        self.codecs = self.state.codecs
         self.terms = ControllerTerms()
         self.saturations = 0
         self.nonfinite = 0  # state / reference sets with a NaN or inf value (skipped)
-        self.compute: list[float] = []
         self.err_deg = 0.0
         self.t_ns = 0
-        self.last_diag = 0
         self.last_progress = 0.0
         self.diag_timer = ctx.node.create_timer(1.0, self.publish_diagnostics)  # sim time
 
     def on_state(self, t_ns: int, got: dict[str, Any]) -> None:
         t0 = time.perf_counter()
-        if not all(np.all(np.isfinite(v)) for v in got.values()):
+        if not self.state.finite(got):
             self.nonfinite += 1
             return
         self.ctx.sim_time(t_ns)
-        meas = common.measurement_from(
-            self.ctx.time, t_ns, got["js"], got["twist"], self.pose(got["pose"])
-        )
-        ref = common.reference_from(self.ctx.time, t_ns, got["ref"])
+        meas = self.state.measurement(t_ns, got)
+        ref = self.state.reference(t_ns, got)
         out = self.controller.step(meas, ref)
         self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
-        self.compute.append(time.perf_counter() - t0)
+        self.state.timed(time.perf_counter() - t0)
         self.saturations += int(np.count_nonzero(out.saturated))
         if self.terms_pub.get_subscription_count():  # recorder-only, after the loop's output
             self.publish_terms(t_ns, out)
@@ -134,30 +114,23 @@ class ControllerNode(GraphNode):
         terms.saturation_count = int(out.terms.get("saturation_count", self.saturations))
         self.terms_pub.publish(terms)
 
-    def figures(self, lo: int = 0) -> dict[str, Any]:
-        c = common.percentiles_ms(self.compute[lo:])
+    def figures(self, interval: bool = False) -> dict[str, Any]:
         return {
-            "steps": len(self.compute) - lo,
-            "compute_p50_ms": c["p50_ms"],
-            "compute_p99_ms": c["p99_ms"],
-            "compute_max_ms": c["max_ms"],
-            "dropped_states": self.join.dropped,
+            **self.state.figures(interval),
             "saturated_joint_steps": self.saturations,
             "nonfinite_inputs": self.nonfinite,
-            "foreign_inputs": sum(i.foreign for i in self.inputs.values()),
-            "refused_inputs": sum(i.refused for i in self.inputs.values()),
         }
 
     def publish_diagnostics(self) -> None:
         values = {
-            "steps_total": len(self.compute),
+            "steps_total": self.state.compute.count,
             "scheme": self.ctx.params["scheme"],
             "tracking_error_max_deg": self.err_deg,
-            **self.figures(self.last_diag),
+            **self.figures(interval=True),
         }
-        self.last_diag = len(self.compute)
+        self.state.next_interval()
         self.diag_pub.publish(
-            common.diagnostic_array(
+            diagnostics.diagnostic_array(
                 self.t_ns,
                 "spacebot/controller",
                 self.nonfinite == 0,
@@ -171,11 +144,11 @@ class ControllerNode(GraphNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return common.run_node("controller", ControllerNode, DESCRIPTION, argv)
+    return runtime.run_node("controller", ControllerNode, DESCRIPTION, argv)
 
 
 def entry() -> None:
-    common.entry(main)
+    runtime.entry(main)
 
 
 if __name__ == "__main__":

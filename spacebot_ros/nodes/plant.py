@@ -23,8 +23,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from spacebot_ros.nodes import common
-from spacebot_ros.nodes.common import EXIT_FAILED, GraphNode, NodeContext
+from spacebot_ros.nodes import convert, diagnostics, runtime
+from spacebot_ros.nodes.runtime import GraphNode, NodeContext
+from spacebot_ros.nodes.wiring import EXIT_FAILED
 
 if TYPE_CHECKING:
     from spacebot_ros.dynamics.plant import Measurement
@@ -72,10 +73,10 @@ class PlantNode(GraphNode):
         self.twist_pub = ctx.publisher("base_twist", TwistStamped)
         self.pose_pub = ctx.publisher("base_pose", PoseStamped)
         self.mom_pub = ctx.publisher("momentum", Momentum)
-        self.diag_pub = ctx.publisher("diagnostics", common.diagnostics_type(), expect=False)
+        self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         self.codecs = LoopCodecs(p["robot.joint_names"])
         self.mom_codec = momentum_codec()
-        self.torque_in = common.LoopInput(
+        self.torque_in = convert.LoopInput(
             "torque_cmd", self.codecs.torque, Float64MultiArray, self.plant.n
         )
         ctx.subscription("torque_cmd", Float64MultiArray, self.on_torque, raw=True)
@@ -316,7 +317,7 @@ class PlantNode(GraphNode):
     def timing(self, lo: int = 0, hi: int | None = None) -> dict[str, Any]:
         """Loop figures over steps [lo, hi): rate, latency, freshness, jitter."""
         hi = self.k if hi is None else min(hi, self.k)
-        lat = common.percentiles_ms(self.latency[lo:hi])
+        lat = diagnostics.percentiles_ms(self.latency[lo:hi])
         out: dict[str, Any] = {
             "steps": hi - lo,
             "stale_steps": int(np.count_nonzero(~self.fresh[lo:hi])),
@@ -389,7 +390,7 @@ class PlantNode(GraphNode):
         if self.rejected:
             msg += f"; {self.rejected} non-finite torques refused"
         self.diag_pub.publish(
-            common.diagnostic_array(self.k * self.dt_ns, "spacebot/plant", ok, msg, values)
+            diagnostics.diagnostic_array(self.k * self.dt_ns, "spacebot/plant", ok, msg, values)
         )
 
     def report(self) -> dict[str, Any]:
@@ -427,11 +428,11 @@ class PlantNode(GraphNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return common.run_node("plant", PlantNode, DESCRIPTION, argv)
+    return runtime.run_node("plant", PlantNode, DESCRIPTION, argv)
 
 
 def entry() -> None:
-    common.entry(main)
+    runtime.entry(main)
 
 
 if __name__ == "__main__":

@@ -24,9 +24,10 @@ from pathlib import Path
 from typing import Any
 
 from spacebot_ros.bag.topics import topics_for_mode
-from spacebot_ros.nodes import common
+from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
 from spacebot_ros.nodes.codec import LABEL_PREFIX
-from spacebot_ros.nodes.common import EXIT_FAILED, GraphNode, NodeContext
+from spacebot_ros.nodes.runtime import GraphNode, NodeContext
+from spacebot_ros.nodes.wiring import EXIT_FAILED
 
 DESCRIPTION = (
     "Recorder node: subscribes to every topic of the run with raw=True and writes "
@@ -88,7 +89,7 @@ class RecorderNode(GraphNode):
 
         p = ctx.params
         self.specs = topics_for_mode(ctx.mode)
-        self.names = {k: common.topic_name(p, k) for k in self.specs}
+        self.names = {k: wiring.topic_name(p, k) for k in self.specs}
         store = get_typestore(Stores.ROS2_JAZZY)
         msg_schemas.register_types(store)
         path = (
@@ -111,7 +112,7 @@ class RecorderNode(GraphNode):
         self.bag.write(self.names["run_info"], 0, run_info)
         self.run_info_pub = ctx.publisher("run_info", String)
         self.run_info_pub.publish(bytes(run_info))  # latched for late joiners
-        self.diag_pub = ctx.publisher("diagnostics", common.diagnostics_type(), expect=False)
+        self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
 
         self.counts = {k: 0 for k in self.specs}
         self.counts["run_info"] = 1
@@ -138,7 +139,7 @@ class RecorderNode(GraphNode):
                 _msg_type(spec.msgtype),
                 self.names[key],
                 _never,
-                common.record_qos(spec, depth),
+                qos.record_qos(spec, depth),
                 raw=True,
             )
             if key != "diagnostics":
@@ -241,7 +242,7 @@ class RecorderNode(GraphNode):
             **rates,
         }
         self.diag_pub.publish(
-            common.diagnostic_array(
+            diagnostics.diagnostic_array(
                 self.last_t_ns, "spacebot/recorder", True, f"{total} messages", values
             )
         )
@@ -276,11 +277,11 @@ def _msg_type(msgtype: str) -> Any:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return common.run_node("recorder", RecorderNode, DESCRIPTION, argv)
+    return runtime.run_node("recorder", RecorderNode, DESCRIPTION, argv)
 
 
 def entry() -> None:
-    common.entry(main)
+    runtime.entry(main)
 
 
 if __name__ == "__main__":

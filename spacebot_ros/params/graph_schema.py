@@ -3,7 +3,7 @@
 ``RECORDER_PARAMS`` is the recorder's section. ``GRAPH_PARAMS`` are read by every node of the
 graph (topic names of the interface package, what the graph holds, real-time priority,
 timeouts); they belong in the shared ``/**`` section: the nodes declare them from here when
-the shared schema does not list them yet (see ``spacebot_ros.nodes.common.node_schema``).
+the shared schema does not list them yet (see ``spacebot_ros.nodes.parameters.node_schema``).
 """
 
 from __future__ import annotations

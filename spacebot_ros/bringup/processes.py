@@ -1,0 +1,126 @@
+"""The node processes: how each is started, what it prints, how it is stopped and reaped."""
+
+from __future__ import annotations
+
+import json
+import queue
+import signal
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import IO, Any
+
+import yaml
+
+from spacebot_ros.bringup.options import Config
+from spacebot_ros.nodes.wiring import NODES, PROTOCOL
+from spacebot_ros.params.schema import SHARED
+
+
+@dataclass
+class Child:
+    name: str
+    proc: Any
+    lines: list[str] = field(default_factory=list)  # non-protocol output, for error reports
+    ready: bool = False
+    finished: dict[str, Any] | None = None  # the plant's report when its steps are done
+    done: dict[str, Any] | None = None
+    progress: dict[str, Any] = field(default_factory=dict)
+
+    def send(self, command: str) -> None:
+        try:
+            self.proc.stdin.write(command + "\n")
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError, ValueError):
+            pass
+
+    def tail(self, n: int = 15) -> str:
+        return "\n".join(f"    [{self.name}] {line}" for line in self.lines[-n:])
+
+
+def pump_output(child: Child, events: queue.SimpleQueue, out: IO[str], echo: bool) -> None:
+    """Read one child's output: protocol lines become events, the rest is shown."""
+    for line in child.proc.stdout:
+        line = line.rstrip("\n")
+        if line.startswith(PROTOCOL + " "):
+            _, event, payload = (line.split(" ", 2) + ["{}"])[:3]
+            try:
+                data = json.loads(payload)
+            except json.JSONDecodeError:
+                data = {"raw": payload}
+            events.put((child.name, event, data))
+            continue
+        child.lines.append(line)
+        if echo:
+            print(f"[{child.name}] {line}", file=out, flush=True)
+    events.put((child.name, "exit", {}))
+
+
+def node_command(name: str, files: Sequence[str], extra_file: str) -> list[str]:
+    # -P: the working directory is not put on sys.path, so a checkout there cannot shadow
+    # the package bringup itself runs (child_env puts that one first on PYTHONPATH).
+    cmd = [
+        sys.executable,
+        "-P",
+        "-m",
+        f"spacebot_ros.nodes.{name}",
+        "--control",
+        "stdin",
+        "--ros-args",
+    ]
+    for f in [*files, extra_file]:
+        cmd += ["--params-file", f]
+    return cmd
+
+
+def overrides_yaml(cfg: Config, extra: Mapping[str, Mapping[str, Any]]) -> str:
+    """The command line's overrides as one more ROS 2 parameter file (types preserved)."""
+    doc: dict[str, Any] = {}
+    for section in (SHARED, *NODES):
+        values = {**cfg.overrides.get(section, {}), **extra.get(section, {})}
+        if values:
+            doc[section] = {"ros__parameters": values}
+    return yaml.safe_dump(doc, default_flow_style=None, sort_keys=True)
+
+
+def popen_node(cmd: list[str], env: dict[str, str]) -> Any:
+    import subprocess
+
+    # A session of its own: a terminal's Ctrl-C reaches bringup only, which then stops the
+    # nodes in order; a node whose launcher vanishes sees end-of-stdin and stops too.
+    return subprocess.Popen(
+        cmd,
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        bufsize=1,
+        start_new_session=True,
+    )
+
+
+def exit_status(proc: Any, wait: float = 2.0) -> str:
+    """'exit status 1' / 'signal SIGKILL' of a child whose output just ended."""
+    try:
+        code = proc.wait(timeout=wait)
+    except Exception:
+        return "its output closed (still running)"
+    if code < 0:
+        try:
+            return f"signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"signal {-code}"
+    return f"exit status {code}"
+
+
+def reap(proc: Any, grace: float = 10.0) -> None:
+    try:
+        proc.wait(timeout=grace)
+    except Exception:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5.0)
+        except Exception:
+            proc.kill()
+            proc.wait(timeout=5.0)

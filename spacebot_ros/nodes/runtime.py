@@ -1,0 +1,373 @@
+"""The run loop every node shares, and the launcher protocol with bringup.
+
+rclpy is imported lazily, inside functions, so that ``--help`` of every executable works
+without a ROS environment.
+
+Launcher protocol (``--control stdin``, used by bringup): a node writes single lines
+``@spacebot <event> <json>`` on stdout (``ready``, ``progress``, ``finished``, ``done``,
+``error``) and reads commands on stdin (``go``, ``stop``, ``drain <steps>``). End of stdin
+means the launcher is gone: the node stops as on ``stop``, so no node outlives its launcher.
+"""
+
+from __future__ import annotations
+
+import argparse
+import faulthandler
+import json
+import queue
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from spacebot_ros.bag.topics import GRAPH_TOPICS
+from spacebot_ros.nodes.convert import StepTime
+from spacebot_ros.nodes.diagnostics import cpu_seconds
+from spacebot_ros.nodes.parameters import declare_params
+from spacebot_ros.nodes.priority import set_realtime_priority
+from spacebot_ros.nodes.qos import loop_qos, publisher_qos
+from spacebot_ros.nodes.wiring import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    LOOP_NODES,
+    PROTOCOL,
+    expected_subscribers,
+    topic_name,
+)
+from spacebot_ros.params.loader import ConfigError
+
+
+class Control:
+    """The line protocol with bringup (module docstring); inert without ``--control stdin``."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.commands: queue.SimpleQueue[list[str]] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+
+    def send(self, event: str, payload: Mapping[str, Any] | None = None) -> None:
+        if not self.enabled:
+            return
+        line = f"{PROTOCOL} {event} {json.dumps(payload or {}, allow_nan=True)}\n"
+        with self._lock:
+            sys.stdout.write(line)
+            sys.stdout.flush()
+
+    def start(self, wake: Callable[[], None]) -> None:
+        if not self.enabled:
+            return
+
+        def read() -> None:
+            for line in sys.stdin:
+                words = line.split()
+                if words:
+                    self.commands.put(words)
+                    wake()
+            self.commands.put(["eof"])
+            wake()
+
+        threading.Thread(target=read, name="spacebot-control", daemon=True).start()
+
+
+@dataclass
+class NodeContext:
+    """What a node implementation gets: its rclpy node, parameters, and the run's plumbing."""
+
+    name: str
+    node: Any
+    params: dict[str, Any]
+    control: Control
+    time: StepTime
+    publishers: list[tuple[Any, int]] = field(default_factory=list)  # (pub, expected subs)
+    subscriptions: list[Any] = field(default_factory=list)
+    finished: threading.Event = field(default_factory=threading.Event)
+    exit_code: int = EXIT_OK
+    _wake: Callable[[], None] | None = None
+    _done: Any = None  # rclpy Future completed by finish()
+    _clock: Any = None
+    _clock_ns: int = -1
+    cpu_first: float | None = None  # CPU time when the first loop message was processed
+    cpu_last: float = 0.0  # ... and after the latest one
+    loop_events: int = 0
+    _time_cls: Any = None
+
+    @property
+    def mode(self) -> str:
+        return str(self.params["run.mode"])
+
+    @property
+    def with_recorder(self) -> bool:
+        return bool(self.params["graph.recorder"])
+
+    def publisher(self, key: str, msg_type: Any, expect: bool = True):
+        """A publisher on topic ``key`` with the table's QoS, waited for at start-up."""
+        spec = GRAPH_TOPICS[key]
+        pub = self.node.create_publisher(
+            msg_type, topic_name(self.params, key), publisher_qos(spec)
+        )
+        self.publishers.append(
+            (pub, expected_subscribers(key, self.with_recorder) if expect else 0)
+        )
+        return pub
+
+    def subscription(
+        self,
+        key: str,
+        msg_type: Any,
+        callback: Callable[[Any], None],
+        qos: Any = None,
+        raw: bool = False,
+        expect: bool = True,
+    ):
+        sub = self.node.create_subscription(
+            msg_type,
+            topic_name(self.params, key),
+            callback,
+            qos if qos is not None else loop_qos(),
+            raw=raw,
+        )
+        if expect:
+            self.subscriptions.append(sub)
+        return sub
+
+    def steady_timer(self, period: float, callback: Callable[[], None]):
+        """A wall-clock (steady) timer: realtime stepping and the launcher's command poll."""
+        from rclpy.clock import Clock, ClockType
+
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        return self.node.create_timer(period, callback, clock=steady)
+
+    def count_cpu(self) -> None:
+        """After each loop message: the CPU the loop itself costs, start-up excluded."""
+        now = time.process_time()
+        if self.cpu_first is None:
+            self.cpu_first = now
+        self.cpu_last = now
+        self.loop_events += 1
+
+    def loop_cpu(self) -> dict[str, Any]:
+        cpu = self.cpu_last - self.cpu_first if self.cpu_first is not None else 0.0
+        return {"cpu_loop_s": cpu, "loop_events": self.loop_events}
+
+    def drive_clock(self) -> None:
+        """Put the node's ROS clock on simulated time, set by sim_time() (graph.sim_time)."""
+        from rclpy.time import Time
+
+        self._time_cls = Time
+        clock = self.node.get_clock()
+        clock.set_ros_time_override(Time(nanoseconds=0))
+        clock._set_ros_time_is_active(True)  # what rclpy's TimeSource does for use_sim_time
+        self._clock = clock
+
+    def sim_time(self, t_ns: int) -> None:
+        """The simulated time of the state being processed (lockstep, graph.sim_time=stamps)."""
+        if self._clock is not None and t_ns > self._clock_ns:
+            self._clock_ns = t_ns
+            self._clock.set_ros_time_override(self._time_cls(nanoseconds=t_ns))
+
+    def matched(self) -> bool:
+        return all(p.get_subscription_count() >= n for p, n in self.publishers) and all(
+            s.get_publisher_count() >= 1 for s in self.subscriptions
+        )
+
+    def finish(self, exit_code: int = EXIT_OK) -> None:
+        """End the node's run (the main loop then reports and exits)."""
+        self.exit_code = max(self.exit_code, exit_code)
+        self.finished.set()
+        if self._done is not None and not self._done.done():
+            self._done.set_result(True)  # spin_until_future_complete returns at once
+        if self._wake is not None:
+            self._wake()
+
+    def unmatched(self) -> list[str]:
+        """The endpoints still waiting for a peer (named in the ready-timeout message)."""
+        out = [
+            f"pub {p.topic_name} {p.get_subscription_count()}/{n}"
+            for p, n in self.publishers
+            if p.get_subscription_count() < n
+        ]
+        out += [f"sub {s.topic_name}" for s in self.subscriptions if s.get_publisher_count() < 1]
+        return out
+
+    def log(self, text: str) -> None:
+        self.node.get_logger().info(text)
+
+    def warn(self, text: str) -> None:
+        self.node.get_logger().warning(text)
+
+
+class GraphNode:
+    """Base of the four node implementations: hooks the run loop calls, all optional."""
+
+    def __init__(self, ctx: NodeContext) -> None:
+        self.ctx = ctx
+
+    def on_ready(self) -> None:
+        """All endpoints matched."""
+
+    def on_command(self, words: list[str]) -> None:
+        """A launcher command other than stop/eof (``go``, ``drain N``)."""
+
+    def on_stop(self) -> None:
+        """stop / end of stdin / SIGINT / SIGTERM: the default ends the node."""
+        self.ctx.finish()
+
+    def report(self) -> dict[str, Any]:
+        """Final figures, sent as ``@spacebot done`` and logged."""
+        return {}
+
+    def close(self) -> None:
+        """Last words after spinning ended (the recorder closes its bag here)."""
+
+
+def parse_node_args(
+    prog: str, description: str, argv: Sequence[str] | None
+) -> tuple[argparse.Namespace, list[str]]:
+    """Our own options (before ``--ros-args``) and the ROS arguments, kept for rclpy."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--ros-args" in argv:
+        at = argv.index("--ros-args")
+        own, ros = argv[:at], argv[at:]
+    else:
+        own, ros = argv, []
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description=description,
+        epilog="ROS arguments follow --ros-args, e.g. --ros-args --params-file "
+        "config/default.yaml -p run.mode:=realtime (docs/graph.md).",
+    )
+    parser.add_argument(
+        "--control",
+        choices=("none", "stdin"),
+        default="none",
+        help="stdin: take commands from the launcher on stdin and report on "
+        "stdout (bringup uses it); none: run standalone",
+    )
+    return parser.parse_args(own), ros
+
+
+def run_node(
+    section: str,
+    build: Callable[[NodeContext], GraphNode],
+    description: str,
+    argv: Sequence[str] | None = None,
+) -> int:
+    """Parse arguments, start rclpy, declare parameters, build the node, spin, report."""
+    args, ros_args = parse_node_args(f"spacebot-{section}", description, argv)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # kill -USR1: Python stacks
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.task import Future
+
+    control = Control(args.control == "stdin")
+    context = rclpy.Context()
+    rclpy.init(args=["spacebot", *ros_args], context=context)
+    node = rclpy.create_node(section, context=context)
+    try:
+        params = declare_params(node, section)
+    except ConfigError as exc:
+        node.get_logger().error(str(exc))
+        control.send("error", {"message": str(exc)})
+        node.destroy_node()
+        context.try_shutdown()
+        return EXIT_BAD_INPUT
+    ctx = NodeContext(section, node, params, control, StepTime(float(params["run.dt"])))
+    if params["run.mode"] == "lockstep":
+        if params["graph.sim_time"] == "clock":
+            node.set_parameters([Parameter("use_sim_time", value=True)])
+        else:
+            ctx.drive_clock()
+    if section in LOOP_NODES:
+        why_not = set_realtime_priority(int(params["graph.rt_priority"]))
+        if why_not and params["graph.rt_priority"] > 0:
+            ctx.warn(f"running without real-time priority: {why_not}")
+    impl = build(ctx)
+
+    executor = EventsExecutor(context=context)
+    executor.add_node(node)
+    stop_future = Future()
+
+    def wake() -> None:
+        executor.wake()
+
+    ctx._wake = wake
+    ctx._done = stop_future
+    stop_requested = threading.Event()
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop_requested.set()
+        control.commands.put(["stop"])
+        wake()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    start = time.monotonic()
+    ready = [False]
+    timeout = float(params["graph.ready_timeout"])
+
+    def poll() -> None:
+        if not ready[0]:
+            if ctx.matched():
+                ready[0] = True
+                control.send("ready", {"node": section})
+                impl.on_ready()
+            elif time.monotonic() - start > timeout:
+                ctx.warn(
+                    f"peers did not match within graph.ready_timeout = {timeout:g} s: "
+                    + ", ".join(ctx.unmatched())
+                )
+                control.send("error", {"message": "peers did not match"})
+                ctx.finish(EXIT_FAILED)
+        while True:
+            try:
+                words = control.commands.get_nowait()
+            except queue.Empty:
+                break
+            if words[0] in ("stop", "eof"):
+                impl.on_stop()
+            else:
+                impl.on_command(words)
+
+    poll_timer = ctx.steady_timer(0.02, poll)
+    control.start(wake)
+    try:
+        while not ctx.finished.is_set() and context.ok():
+            executor.spin_until_future_complete(stop_future, timeout_sec=0.25)
+    finally:
+        poll_timer.cancel()
+        # Every sample delivered before the node leaves. Under bringup the recorder has
+        # drained already; /clock is skipped: rclpy's own best-effort sim-time reader in the
+        # same process never acknowledges.
+        ack_timeout = Duration(seconds=0.5 if control.enabled else 2.0)
+        for pub, _ in ctx.publishers:
+            if pub.topic_name == "/clock":
+                continue
+            try:
+                pub.wait_for_all_acked(ack_timeout)
+            except Exception:  # a shut-down context: nothing left to flush
+                pass
+        impl.close()
+        report = impl.report()
+        report.update(
+            node=section,
+            exit_code=ctx.exit_code,
+            cpu_s=cpu_seconds(),
+            package_dir=str(Path(__file__).resolve().parents[1]),
+            **ctx.loop_cpu(),
+        )
+        control.send("done", report)
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    return ctx.exit_code
+
+
+def entry(main: Callable[[], int]) -> None:
+    sys.exit(main())

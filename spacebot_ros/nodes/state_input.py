@@ -1,0 +1,89 @@
+"""The plant's state as the planner, controller and any other consumer take it.
+
+joint_states, base_twist and base_pose (and, for the controller, the reference stamped with
+the same state) arrive on raw subscriptions, are decoded by the loop codecs and paired by
+stamp (``convert.StampJoin``); a complete set becomes the algorithms' ``Measurement``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.nodes import convert
+from spacebot_ros.nodes.diagnostics import ComputeTimes
+from spacebot_ros.nodes.runtime import NodeContext
+
+STATE_TOPICS = (("js", "joint_states"), ("twist", "base_twist"), ("pose", "base_pose"))
+
+
+class PlantStateInput:
+    """Subscribes to the plant's state (plus ``with_reference``) and calls ``on_state(t_ns, got)``
+    once per complete set; keeps the counts every consumer reports (dropped, foreign, refused)
+    and its per-step compute times."""
+
+    def __init__(
+        self,
+        ctx: NodeContext,
+        on_state: Callable[[int, dict[str, Any]], None],
+        with_reference: bool = False,
+    ) -> None:
+        from geometry_msgs.msg import PoseStamped, TwistStamped
+        from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
+
+        from spacebot_ros.nodes.codec import LoopCodecs
+
+        self.ctx = ctx
+        names = ctx.params["robot.joint_names"]
+        self.codecs = c = LoopCodecs(names)
+        n = len(names)
+        self.inputs = convert.plant_inputs(c, n)
+        types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
+        topics = list(STATE_TOPICS)
+        if with_reference:
+            self.inputs["ref"] = convert.LoopInput("reference", c.reference, JointTrajectory, n)
+            types["ref"] = JointTrajectory
+            topics.append(("ref", "reference"))
+        self.pose = convert.PoseInput()
+        self.join = convert.StampJoin([k for k, _ in topics], on_state)
+        for key, topic in topics:
+            ctx.subscription(topic, types[key], self.join.feed(key, self.inputs[key]), raw=True)
+        self.compute = ComputeTimes()  # whole run
+        self.interval = ComputeTimes()  # since the last /diagnostics message
+
+    def measurement(self, t_ns: int, got: dict[str, Any]) -> Any:
+        """The Measurement of state ``t_ns`` from its decoded set."""
+        return convert.measurement_from(
+            self.ctx.time, t_ns, got["js"], got["twist"], self.pose(got["pose"])
+        )
+
+    def reference(self, t_ns: int, got: dict[str, Any]) -> Any:
+        return convert.reference_from(self.ctx.time, t_ns, got["ref"])
+
+    def timed(self, seconds: float) -> None:
+        """Count one step's compute time."""
+        self.compute.add(seconds)
+        self.interval.add(seconds)
+
+    def figures(self, interval: bool = False) -> dict[str, Any]:
+        """Steps, compute p50 / p99 / max and the input counts (over the run or the interval)."""
+        c = (self.interval if interval else self.compute).percentiles_ms()
+        return {
+            "steps": c["count"],
+            "compute_p50_ms": c["p50_ms"],
+            "compute_p99_ms": c["p99_ms"],
+            "compute_max_ms": c["max_ms"],
+            "dropped_states": self.join.dropped,
+            "foreign_inputs": sum(i.foreign for i in self.inputs.values()),
+            "refused_inputs": sum(i.refused for i in self.inputs.values()),
+        }
+
+    def next_interval(self) -> None:
+        self.interval = ComputeTimes()
+
+    @staticmethod
+    def finite(got: dict[str, Any]) -> bool:
+        return all(np.all(np.isfinite(v)) for v in got.values())

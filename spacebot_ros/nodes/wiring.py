@@ -1,0 +1,46 @@
+"""Who is in the graph and who talks to whom: node names, the launcher protocol's tag, exit
+codes, the publisher/subscriber table (docs/graph.md) and the topic names a run uses."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from spacebot_ros.bag.topics import GRAPH_TOPICS
+
+PROTOCOL = "@spacebot"
+LOOP_NODES = ("plant", "planner", "controller")
+NODES = (*LOOP_NODES, "recorder")
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+# Who publishes each topic and who takes it (spec section 6 table, plus the interface
+# package's topics). A node is ready when each of its publishers has matched every subscriber
+# node listed here and each of its subscriptions has matched a publisher.
+WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
+    "joint_states": ("plant", ("planner", "controller", "recorder")),
+    # The spec's table sends twist to the planner and pose to the recorder only; the core's
+    # planners and controllers read both (Measurement), so both go to both (docs/graph.md).
+    "base_twist": ("plant", ("planner", "controller", "recorder")),
+    "base_pose": ("plant", ("planner", "controller", "recorder")),
+    "momentum": ("plant", ("recorder",)),
+    "clock": ("plant", ("recorder",)),  # sim-time subscribers are best-effort, not waited for
+    "reference": ("planner", ("controller", "recorder")),
+    "identifier_state": ("planner", ("recorder",)),
+    "torque_cmd": ("controller", ("plant", "recorder")),
+    "controller_terms": ("controller", ("recorder",)),
+    "pso_state": ("controller", ("recorder",)),
+    "run_info": ("recorder", ()),
+}
+
+
+def expected_subscribers(topic_key: str, with_recorder: bool) -> int:
+    """How many of our nodes subscribe to ``topic_key`` (the recorder only if there is one)."""
+    _, subs = WIRING[topic_key]
+    return sum(1 for s in subs if with_recorder or s != "recorder")
+
+
+def topic_name(params: Mapping[str, Any], key: str) -> str:
+    """The actual name of topic ``key``: its ``topics.<key>`` parameter, else the default."""
+    if key == "clock":
+        return "/clock"  # fixed: rclpy's sim time listens on /clock
+    return str(params.get(f"topics.{key}", GRAPH_TOPICS[key].name))
