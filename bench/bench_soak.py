@@ -23,28 +23,11 @@ import threading
 import time
 from pathlib import Path
 
+from spacebot_ros.bringup.processes import node_pids
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "default.yaml"
 NODES = ("plant", "planner", "controller", "recorder")
-
-
-def children(ppid: int) -> dict[str, int]:
-    """pid of each node process bringup started (by its module name)."""
-    out = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmd = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if int(stat.rsplit(")", 1)[1].split()[1]) != ppid:
-            continue
-        for word in cmd:
-            if word.startswith(b"spacebot_ros.nodes."):
-                out[word.decode().rsplit(".", 1)[1]] = int(entry.name)
-    return out
 
 
 def rss_mb(pid: int) -> float | None:
@@ -128,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             if proc.poll() is not None:
                 print("".join(err), file=sys.stderr)
                 return 1
-        pids = children(proc.pid)
+        pids = node_pids(proc.pid)
         samples: dict[str, list[tuple[float, float]]] = {n: [] for n in pids}
         t0 = time.monotonic()
         while proc.poll() is None:

@@ -21,6 +21,7 @@ import pytest
 from graph_helpers import CONFIG, ROOT, LiveSubscriber, bag_counts, bag_decoded, graph_env
 
 from spacebot_ros.bag.topics import GRAPH_TOPICS
+from spacebot_ros.bringup.processes import node_pids
 
 DT = 0.001
 TIMEOUT = 0.05  # graph.torque_timeout's default
@@ -65,25 +66,6 @@ def _wait_started(proc: subprocess.Popen) -> list[str]:
     raise AssertionError("bringup ended before the run started:\n" + "".join(seen))
 
 
-def _children(ppid: int) -> dict[str, int]:
-    """pid of each node process bringup started (by its module name)."""
-    out = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmd = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if int(stat.rsplit(")", 1)[1].split()[1]) != ppid:
-            continue
-        for word in cmd:
-            if word.startswith(b"spacebot_ros.nodes."):
-                out[word.decode().rsplit(".", 1)[1]] = int(entry.name)
-    return out
-
-
 def _alive(pid: int) -> bool:
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
@@ -105,7 +87,7 @@ def killed(env, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("killed")
     proc = _bringup(tmp, env, "--duration", "3.0", "--mode", "realtime")
     seen = _wait_started(proc)
-    pids = _children(proc.pid)
+    pids = node_pids(proc.pid)
     time.sleep(1.5)
     os.kill(pids["controller"], signal.SIGKILL)
     _, rest = proc.communicate(timeout=90)
@@ -163,7 +145,7 @@ def test_a_hung_controller_trips_the_watchdog_and_bringup_fails_naming_it(env, t
     """SIGSTOP: the controller is alive but answers nothing (not even 'stop')."""
     proc = _bringup(tmp_path, env, "--duration", "8.0", "--mode", "realtime")
     seen = _wait_started(proc)
-    pids = _children(proc.pid)
+    pids = node_pids(proc.pid)
     time.sleep(1.0)
     os.kill(pids["controller"], signal.SIGSTOP)
     try:
@@ -190,7 +172,7 @@ def test_a_hung_controller_trips_the_watchdog_and_bringup_fails_naming_it(env, t
 def test_signal_to_bringup_stops_every_node_quickly_and_finalizes_the_bag(env, tmp_path, sig):
     proc = _bringup(tmp_path, env, "--duration", "30.0", "--mode", "realtime")
     seen = _wait_started(proc)
-    pids = _children(proc.pid)
+    pids = node_pids(proc.pid)
     assert set(pids) == {"plant", "planner", "controller", "recorder"}, pids
     time.sleep(1.0)
     proc.send_signal(sig)
@@ -378,7 +360,7 @@ def test_plant_clips_torque_to_the_limit_and_counts_clipped_joint_steps():
 def test_sigkilled_recorder_fails_the_run_and_bag_repair_recovers_what_it_wrote(env, tmp_path):
     proc = _bringup(tmp_path, env, "--duration", "20.0")  # lockstep: deterministic content
     seen = _wait_started(proc)
-    pids = _children(proc.pid)
+    pids = node_pids(proc.pid)
     time.sleep(4.0)  # several 1 MiB chunks reach the disk
     os.kill(pids["recorder"], signal.SIGKILL)
     _, rest = proc.communicate(timeout=120)

@@ -8,6 +8,7 @@ import signal
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO, Any
 
 import yaml
@@ -124,3 +125,23 @@ def reap(proc: Any, grace: float = 10.0) -> None:
         except Exception:
             proc.kill()
             proc.wait(timeout=5.0)
+
+
+def node_pids(ppid: int) -> dict[str, int]:
+    """pid of each node process that ``ppid`` (a bringup) started, by its module name, from
+    /proc: for soak benches and fault tests that signal or measure one node."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmd = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) != ppid:
+            continue
+        for word in cmd:
+            if word.startswith(b"spacebot_ros.nodes."):
+                out[word.decode().rsplit(".", 1)[1]] = int(entry.name)
+    return out
