@@ -16,7 +16,7 @@ from spacebot_ros.paths import default_params_file
 
 PROG = "spacebot-bringup"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-DEFAULT_PRIORITY = 80
+DEFAULT_PRIORITY = 0  # opt-in: realtime priority can starve a loaded machine (nodes/priority.py)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -67,9 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=DEFAULT_PRIORITY,
         metavar="N",
-        help="SCHED_FIFO priority of the loop nodes (plant, planner, controller), when "
-        f"allowed (default {DEFAULT_PRIORITY}; 0: none); the recorder never gets one. "
-        "Realtime: freshness and latency; lockstep: speed on a busy machine",
+        help="realtime runs: SCHED_FIFO priority of the loop nodes' loop threads (plant, "
+        "planner, controller) when allowed, under a 200 ms run-without-blocking budget; "
+        "bringup supervises one level above. Default 0 (none): on a loaded machine a "
+        "priority starves everything else. Lockstep never uses one",
     )
     parser.add_argument(
         "--only",

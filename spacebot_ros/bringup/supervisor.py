@@ -26,6 +26,7 @@ from spacebot_ros.bringup.processes import (
     pump_output,
     reap,
 )
+from spacebot_ros.nodes.priority import set_realtime_priority
 from spacebot_ros.nodes.wiring import LOOP_NODES, NODES, topic_name
 from spacebot_ros.params import ConfigError
 from spacebot_ros.params.schema import SHARED
@@ -66,12 +67,16 @@ class Bringup:
         from spacebot_ros.runinfo import run_info_json
 
         priority = 0
-        if self.args.priority > 0:
+        if self.args.priority > 0 and self.mode != "realtime":
+            self.say("lockstep needs no real-time priority: --priority ignored")
+        elif self.args.priority > 0:
             why_not = realtime_priority_allowed(self.args.priority)
             if why_not:
                 self.say(f"loop nodes run without real-time priority: {why_not}")
             else:
-                priority = self.args.priority
+                priority = min(self.args.priority, 98)
+                # supervise from above: a stalled graph must still be seen and stopped
+                set_realtime_priority(priority + 1, self.say)
         self.priority = priority
         info = run_info_json(
             self.params,
@@ -158,10 +163,13 @@ class Bringup:
         plant.send("go")
         t0 = time.monotonic()
         last_print = 0.0
+        self.advanced_at, self.last_t = t0, -1.0
         while plant.finished is None:
             if self.interrupted:
                 return False
             ev = self.next_event(0.2)
+            if self.stalled(plant.progress, time.monotonic()):
+                return False
             if ev is None:
                 continue
             name, event, _ = ev
@@ -187,6 +195,25 @@ class Bringup:
                 f"{self.steps}:\n{plant.tail()}"
             )
             return False
+        return True
+
+    def stalled(self, progress: Mapping[str, Any], now: float) -> bool:
+        """No advance of the plant's simulated time for graph.progress_timeout wall seconds:
+        a stalled graph (starved, deadlocked), named as a failure instead of waited on."""
+        t = float(progress.get("t", -1.0))
+        if t > self.last_t:
+            self.last_t, self.advanced_at = t, now
+            return False
+        limit = float(self.cfg.graph["graph.progress_timeout"])
+        if limit <= 0 or now - self.advanced_at < limit:
+            return False
+        where = f"t = {self.last_t:.3f} s" if self.last_t >= 0 else "before the first step"
+        self.problems.append(
+            f"the loop made no progress for {limit:g} s (stalled at {where}; "
+            f"graph.progress_timeout): nodes alive: "
+            + ", ".join(n for n in self.children if self.alive(n))
+        )
+        self.faulted = True
         return True
 
     def torque_silent(self, progress: Mapping[str, Any], now: float) -> bool:

@@ -284,8 +284,8 @@ def run_node(
             node.set_parameters([Parameter("use_sim_time", value=True)])
         else:
             ctx.drive_clock()
-    if section in LOOP_NODES:
-        why_not = set_realtime_priority(int(params["graph.rt_priority"]))
+    if section in LOOP_NODES and params["run.mode"] == "realtime":
+        why_not = set_realtime_priority(int(params["graph.rt_priority"]), ctx.warn)
         if why_not and params["graph.rt_priority"] > 0:
             ctx.warn(f"running without real-time priority: {why_not}")
     impl = build(ctx)

@@ -85,8 +85,10 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
     ),
     "graph.rt_priority": _i(
         0,
-        "SCHED_FIFO priority a loop node (plant, planner, controller) "
-        "takes for all its threads at start; 0: none. bringup sets it when allowed",
+        "Realtime runs: SCHED_FIFO priority of a loop node's (plant, planner, controller) "
+        "loop thread, under a 200 ms run-without-blocking budget (RLIMIT_RTTIME; past it "
+        "the thread drops to the normal scheduler); DDS threads and the recorder never get "
+        "one; lockstep ignores it; 0: none",
         0,
         99,
     ),
@@ -109,6 +111,13 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         86400.0,
     ),
     # Faults (docs/graph.md, "Faults").
+    "graph.progress_timeout": _d(
+        15.0,
+        "bringup: wall seconds without the plant's simulated time advancing after which "
+        "the run is a failure (stopped, bag finalized, exit 1, the stall named); 0: never",
+        0.0,
+        86400.0,
+    ),
     "graph.torque_timeout": _d(
         0.05,
         "Realtime: seconds without a new finite torque after which the plant's "
