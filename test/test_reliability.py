@@ -407,3 +407,31 @@ def test_sigkilled_recorder_fails_the_run_and_bag_repair_recovers_what_it_wrote(
     # What was recovered is every state from the first, without a gap.
     assert np.array_equal(np.sort(js), np.arange(len(js)))
     assert f"{JS} {len(js)}" in out.stdout
+
+
+# ------------------------------------------------------------------ a stalled graph
+
+
+def test_a_stalled_lockstep_graph_is_a_named_failure_with_a_finalized_bag(env, tmp_path):
+    """SIGSTOP the planner: the lockstep loop cannot advance. bringup sees no progress of
+    simulated time for graph.progress_timeout, names the stall, stops everything and
+    finalizes the bag: a failure with an exit status, never a hang."""
+    proc = _bringup(tmp_path, env, "--duration", "20.0", "--set", "graph.progress_timeout=3.0")
+    seen = _wait_started(proc)
+    pids = node_pids(proc.pid)
+    _wait_sim_time(proc, seen, 0.5)
+    os.kill(pids["planner"], signal.SIGSTOP)
+    try:
+        _, rest = proc.communicate(timeout=300)
+    finally:
+        if _alive(pids["planner"]):
+            os.kill(pids["planner"], signal.SIGCONT)
+            os.kill(pids["planner"], signal.SIGKILL)
+    err = "".join(seen) + rest
+    assert proc.returncode == 1, err
+    assert "the loop made no progress for 3 s (stalled at t = " in err, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    assert (bag / "metadata.yaml").is_file(), err
+    js = _stamps_ns(bag, JS) // 1_000_000
+    assert 500 <= len(js) < 20_000 and np.array_equal(np.sort(js), np.arange(len(js)))
+    assert not any(_alive(p) for n, p in pids.items() if n != "planner")

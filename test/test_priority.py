@@ -1,0 +1,51 @@
+"""Real-time priority that cannot starve the machine (nodes/priority.py)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+CHILD = r"""
+import os, sys, time
+from spacebot_ros.nodes.priority import current_policy, set_realtime_priority
+said = []
+why = set_realtime_priority(10, said.append)
+if why:
+    print("REFUSED", why); sys.exit(0)
+print("POLICY", current_policy(), flush=True)
+t0 = time.process_time()
+while not said and time.process_time() - t0 < 5.0:   # compute without ever blocking
+    pass
+print("DEMOTED", bool(said), current_policy(), round(time.process_time() - t0, 3), flush=True)
+"""
+
+
+def test_a_fifo_loop_thread_that_never_blocks_is_demoted_within_its_budget():
+    out = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("REFUSED"):
+        pytest.skip("SCHED_FIFO not permitted here: " + out.stdout)
+    lines = dict(line.split(" ", 1) for line in out.stdout.splitlines())
+    assert lines["POLICY"] == "fifo"
+    demoted, policy, cpu = lines["DEMOTED"].split()
+    assert demoted == "True" and policy == "other"
+    assert float(cpu) < 5.0  # the budget (0.2 s of CPU) ended it, not the 5 s guard
+
+
+def test_only_the_calling_thread_gets_the_priority():
+    code = (
+        "import os, threading\n"
+        "from spacebot_ros.nodes.priority import set_realtime_priority\n"
+        "t = threading.Thread(target=lambda: __import__('time').sleep(2)); t.start()\n"
+        "why = set_realtime_priority(10)\n"
+        "pols = {int(x): os.sched_getscheduler(int(x)) for x in os.listdir('/proc/self/task')}\n"
+        "print('REFUSED' if why else sorted(pols.values()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("REFUSED"):
+        pytest.skip("SCHED_FIFO not permitted here")
+    assert out.stdout.strip() == str(sorted([os.SCHED_OTHER, os.SCHED_FIFO]))
