@@ -435,3 +435,35 @@ def test_a_stalled_lockstep_graph_is_a_named_failure_with_a_finalized_bag(env, t
     js = _stamps_ns(bag, JS) // 1_000_000
     assert 500 <= len(js) < 20_000 and np.array_equal(np.sort(js), np.arange(len(js)))
     assert not any(_alive(p) for n, p in pids.items() if n != "planner")
+
+
+# ------------------------------------------------------------- a recorder that falls behind
+
+
+def test_a_bag_short_of_messages_says_exactly_which_steps_it_is_missing(env, tmp_path):
+    """The recorder is frozen (SIGSTOP) for longer than the publishers' 1 s of history, in a
+    realtime run: messages are lost. The run fails, and metadata.yaml and the summary name
+    the missing steps of every per-step topic, exactly those absent from the bag."""
+    import yaml
+
+    proc = _bringup(tmp_path, env, "--duration", "6.0", "--mode", "realtime")
+    seen = _wait_started(proc)
+    pids = node_pids(proc.pid)
+    _wait_sim_time(proc, seen, 1.0)
+    os.kill(pids["recorder"], signal.SIGSTOP)
+    time.sleep(2.5)  # the fault itself: 2.5 s without the recorder (> 1 s of history)
+    os.kill(pids["recorder"], signal.SIGCONT)
+    _, rest = proc.communicate(timeout=300)
+    err = "".join(seen) + rest
+    assert proc.returncode == 1, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    missing = json.loads(meta["rosbag2_bagfile_information"]["custom_data"]["spacebot.missing"])
+    steps = missing["steps"]
+    js = missing["topics"][JS]
+    assert js["missing"] > 0, missing
+    have = set((_stamps_ns(bag, JS) // 1_000_000).tolist())
+    absent = sorted(set(range(steps)) - have)
+    assert js["missing"] == len(absent)
+    assert [a for a, _ in js["ranges"]] == [a for a in absent if a - 1 not in absent][:20]
+    assert f"{JS}: {len(absent)} of {steps} steps missing" in err, err

@@ -100,6 +100,10 @@ class RunBag:
         """Run metadata (configuration, revision, seed, mode) for metadata.yaml's custom_data."""
         self.writer.set_custom_data(RUN_INFO_KEY, json_text)
 
+    def set_custom(self, key: str, text: str) -> None:
+        """Another custom_data entry of metadata.yaml (e.g. coverage.MISSING_KEY)."""
+        self.writer.set_custom_data(key, text)
+
     def close(self) -> None:
         """Finish the MCAP summary and write metadata.yaml; safe to call twice."""
         if self.writer is not None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from spacebot_ros.bag.coverage import describe_missing
+
 if TYPE_CHECKING:
     from spacebot_ros.bringup.supervisor import Bringup
 
@@ -194,6 +196,9 @@ def summarize(
             plant["steps"] + (0 if done else 1),
             run.mode if done else "realtime",
         )
+        missing = describe_missing(rec.get("missing", {}), int(rec.get("missing_of_steps", 0)))
+        if missing:  # exactly which steps (also in metadata.yaml, custom_data spacebot.missing)
+            run.say("steps not in the bag:\n  " + "\n  ".join(missing))
         try:
             metrics.update(bag_metrics(bag_dir, run.params, run.topic_names))
         except Exception as exc:  # an unreadable bag is a failed run, reported as such

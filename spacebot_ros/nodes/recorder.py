@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from spacebot_ros.bag.coverage import MISSING_KEY, StepCoverage, missing_json
 from spacebot_ros.bag.topics import topics_for_mode
 from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
 from spacebot_ros.nodes.codec import LABEL_PREFIX
@@ -116,6 +117,10 @@ class RecorderNode(GraphNode):
 
         self.counts = {k: 0 for k in self.specs}
         self.counts["run_info"] = 1
+        steps = int(round(float(p["run.duration"]) / float(p["run.dt"])))
+        self.coverage = {k: StepCoverage(steps) for k, s in self.specs.items() if s.per_step}
+        self.dt_ns = ctx.time.dt_ns
+        self.missing: dict[str, dict[str, Any]] = {}
         self.write_time = 0.0
         self.last_msg = time.monotonic()
         self.last_t_ns = 0
@@ -173,9 +178,12 @@ class RecorderNode(GraphNode):
         if not batch:
             return
         batch.sort(key=lambda m: (m[0], m[1]))
+        coverage = self.coverage
         for t_ns, _, key, raw in batch:
             self.bag.write(self.names[key], t_ns, raw)
             self.counts[key] += 1
+            if key in coverage:
+                coverage[key].mark(t_ns // self.dt_ns)
         self.ctx.sim_time(self.last_t_ns)
         self.write_time += time.perf_counter() - t0
         self.last_msg = time.monotonic()
@@ -251,6 +259,13 @@ class RecorderNode(GraphNode):
         if not self.closed:
             self.poll()  # what arrived since the last poll
             self.closed = True
+            # the steps the run made: all of them once drained, else up to the last state
+            steps = self.drain_steps if self.drain_steps is not None else (
+                self.last_t_ns // self.dt_ns + 1 if self.counts.get("joint_states") else 0)
+            self.missing = {self.names[k]: c.missing(steps) for k, c in self.coverage.items()}
+            self.missing_steps = steps
+            self.bag.set_custom(MISSING_KEY, missing_json(
+                {"steps": steps, "topics": self.missing}))
             self.bag.close()
             self.io.destroy_node()
 
@@ -261,6 +276,8 @@ class RecorderNode(GraphNode):
             "write_time_s": self.write_time,
             "unstamped": self.unstamped,
             "drained": self.drain_steps is not None and self.complete,
+            "missing": self.missing,
+            "missing_of_steps": getattr(self, "missing_steps", 0),
         }
 
 
