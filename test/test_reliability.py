@@ -325,9 +325,32 @@ def test_domain_with_another_spacebot_graph_is_refused_before_anything_starts(en
         squatter.destroy_node()
         context.try_shutdown()
     assert out.returncode == 2, out.stderr
-    assert f"ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} already has spacebot node(s) controller" in (
+    assert f"ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} already has a spacebot graph or node: " in (
         out.stderr
     )
+    assert "node controller" in out.stderr
+    assert not (tmp_path / "bags").exists()
+
+
+def test_a_hand_started_plant_on_the_domain_is_found_and_refused(env, tmp_path):
+    """A plant started by hand (its own process, waiting for peers) on the same domain: the
+    check finds it (by its node name or its endpoints) and nothing is started."""
+    plant = subprocess.Popen(
+        [sys.executable, "-m", "spacebot_ros.nodes.plant", "--ros-args", "--params-file",
+         str(CONFIG)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        live = LiveSubscriber(env, {})
+        try:  # until the plant is discoverable at all (it imports Pinocchio first)
+            _wait_for(lambda: live.node.count_publishers(JS) > 0, plant)
+        finally:
+            live.close()
+        out = _refused(tmp_path, env, "--bag-root", str(tmp_path / "bags"))
+    finally:
+        plant.kill()
+        plant.wait(timeout=30)
+    assert out.returncode == 2, out.stderr
+    assert "already has a spacebot graph or node: " in out.stderr, out.stderr
+    assert "/spacebot/joint_states" in out.stderr or "node plant" in out.stderr
     assert not (tmp_path / "bags").exists()
 
 

@@ -16,7 +16,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-DOMAIN_PROBE_S = 1.0
+# A participant already running answers a newcomer at its next periodic announcement: every
+# 3 s in Fast DDS's default (measured here: found after 0.2-3.3 s). 3.5 s covers one period.
+DOMAIN_PROBE_S = 3.5
 
 
 def preflight(run: Bringup) -> list[str]:
@@ -37,12 +39,13 @@ def preflight(run: Bringup) -> list[str]:
         if why:
             problems.append(why)
     if not problems and not run.args.no_domain_check:
-        busy = domain_peers(run.names, DOMAIN_PROBE_S)
+        topics = [run.topic_names[k] for k in ("joint_states", "torque_cmd", "reference")]
+        busy = domain_peers(run.names, topics, DOMAIN_PROBE_S)
         if busy:
             problems.append(
-                f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')} already has spacebot "
-                f"node(s) {', '.join(busy)} (another graph is running there): pick another "
-                "ROS_DOMAIN_ID, or stop that graph (--no-domain-check to start anyway)"
+                f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')} already has a spacebot "
+                f"graph or node: {'; '.join(busy)}. Pick another ROS_DOMAIN_ID, or stop "
+                "it (--no-domain-check to start anyway)"
             )
     return problems
 
@@ -63,27 +66,36 @@ def bag_root_unwritable(root: Path) -> str | None:
     return None
 
 
-def domain_peers(names: Sequence[str], seconds: float) -> list[str]:
-    """Nodes named as ours (``names``) already on this ROS_DOMAIN_ID, looked for for
-    ``seconds`` with the nodes' discovery range (LOCALHOST unless set)."""
+def domain_peers(names: Sequence[str], topics: Sequence[str], seconds: float) -> list[str]:
+    """What of another spacebot graph is already on this ROS_DOMAIN_ID: nodes named as ours
+    (``names``) or endpoints on our topics (``topics``), looked for up to ``seconds`` with the
+    nodes' discovery range and Fast DDS profile (quick announcements), returning at the first
+    find. Node names travel on their own topic (ros_discovery_info) and can arrive after the
+    endpoints, so both are looked at: a hand-started plant is found by either."""
     import rclpy
 
-    saved = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = child_env()["ROS_AUTOMATIC_DISCOVERY_RANGE"]
-    context = rclpy.Context()
-    try:
-        rclpy.init(context=context)
-        node = rclpy.create_node(f"spacebot_bringup_probe_{os.getpid()}", context=context)
-        found: set[str] = set()
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            time.sleep(0.1)
-            found |= {n for n, _ in node.get_node_names_and_namespaces() if n in names}
-        node.destroy_node()
-    finally:
-        context.try_shutdown()
-        if saved is None:
-            os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-        else:
-            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = saved
+    keys = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE")
+    saved = {k: os.environ.get(k) for k in keys}
+    found: set[str] = set()
+    with tempfile.TemporaryDirectory(prefix="spacebot-probe-") as tmp:
+        os.environ.update({k: v for k, v in child_env(Path(tmp)).items() if k in keys})
+        context = rclpy.Context()
+        try:
+            rclpy.init(context=context)
+            node = rclpy.create_node(f"spacebot_bringup_probe_{os.getpid()}", context=context)
+            end = time.monotonic() + seconds
+            while not found and time.monotonic() < end:
+                time.sleep(0.05)
+                found |= {
+                    f"node {n}" for n, _ in node.get_node_names_and_namespaces() if n in names
+                }
+                for topic in topics:
+                    pubs, subs = node.count_publishers(topic), node.count_subscribers(topic)
+                    if pubs or subs:
+                        found.add(f"{pubs} publisher(s) and {subs} subscriber(s) on {topic}")
+            node.destroy_node()
+        finally:
+            context.try_shutdown()
+            for k, v in saved.items():
+                os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
     return sorted(found)
