@@ -490,3 +490,30 @@ def test_a_bag_short_of_messages_says_exactly_which_steps_it_is_missing(env, tmp
     assert js["missing"] == len(absent)
     assert [a for a, _ in js["ranges"]] == [a for a in absent if a - 1 not in absent][:20]
     assert f"{JS}: {len(absent)} of {steps} steps missing" in err, err
+
+
+def test_a_running_node_refuses_every_parameter_change_use_sim_time_included(env):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    plant = subprocess.Popen(
+        [sys.executable, "-m", "spacebot_ros.nodes.plant", "--ros-args", "--params-file",
+         str(CONFIG)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    live = LiveSubscriber(env, {})
+    try:
+        client = AsyncParameterClient(live.node, "plant")
+        _wait_for(lambda: client.services_are_ready(), plant)
+        for param in (Parameter("use_sim_time", value=True),
+                      Parameter("integrator.substeps", value=7)):
+            future = client.set_parameters([param])
+            _wait_for(future.done, plant)
+            (result,) = future.result().results
+            assert not result.successful, param.name
+            assert "fixed for the run" in result.reason or "read-only" in result.reason.lower()
+        got = client.get_parameters(["use_sim_time"])
+        _wait_for(got.done, plant)
+        assert got.result().values[0].bool_value is False
+    finally:
+        live.close()
+        plant.kill()
+        plant.wait(timeout=30)

@@ -251,6 +251,22 @@ def parse_node_args(
     return parser.parse_args(own), ros
 
 
+def freeze_parameters(node: Any) -> None:
+    """Refuse every parameter change once the node runs, ``use_sim_time`` included (rclpy
+    declares it writable; switching a running loop node's clock would silently change which
+    time its stamps and timers follow). Our own parameters are read-only by descriptor."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    def refuse(changed: list[Any]) -> Any:
+        names = ", ".join(p.name for p in changed)
+        return SetParametersResult(
+            successful=False,
+            reason=f"{names}: parameters are fixed for the run (restart the node to change them)",
+        )
+
+    node.add_on_set_parameters_callback(refuse)
+
+
 def run_node(
     section: str,
     build: Callable[[NodeContext], GraphNode],
@@ -284,6 +300,7 @@ def run_node(
             node.set_parameters([Parameter("use_sim_time", value=True)])
         else:
             ctx.drive_clock()
+    freeze_parameters(node)
     if section in LOOP_NODES and params["run.mode"] == "realtime":
         why_not = set_realtime_priority(int(params["graph.rt_priority"]), ctx.warn)
         if why_not and params["graph.rt_priority"] > 0:
