@@ -27,12 +27,24 @@ if [ -x "$root/scripts/build_interfaces.sh" ]; then
   SPACEBOT_VENV="$venv" "$root/scripts/build_interfaces.sh"
 fi
 
-# Non-editable install: pip -e skips data_files (ament marker, package.xml, lib/ launchers).
-src_hash=$(cd "$root" && { git ls-files -co --exclude-standard -- spacebot_ros config launchers msg_defs setup.py setup.cfg package.xml resource 2>/dev/null \
+# A checkout is installed as `colcon build --symlink-install` would: pip installs the package
+# once (ament marker, package.xml, config/, lib/ launchers, console scripts: what pip -e would
+# skip), then the Python package and the shared files are pointed back at this checkout, so an
+# edit to any source or config file takes effect at once, without a reinstall. Reinstalled only
+# when what pip itself generates changes (entry points, launchers, data file lists).
+inst_hash=$(cd "$root" && { git ls-files -co --exclude-standard -- setup.py setup_entries.py setup.cfg package.xml resource launchers 2>/dev/null \
   | xargs -r sha256sum 2>/dev/null; } | sha256sum | cut -c1-16)
 pkg_stamp="$venv/.spacebot-pkg"
-if [ "$(cat "$pkg_stamp" 2>/dev/null)" != "$src_hash" ]; then
-  echo "bootstrap: installing spacebot_ros into $venv" >&2
+site=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+if [ "$(cat "$pkg_stamp" 2>/dev/null)" != "$inst_hash" ] || [ ! -f "$site/spacebot_ros-checkout.pth" ]; then
+  echo "bootstrap: installing spacebot_ros into $venv (symlinked to $root)" >&2
   quiet_pip "$venv/bin/python" -m pip install -q --no-deps --no-build-isolation --force-reinstall "$root" >&2
-  echo "$src_hash" > "$pkg_stamp"
+  rm -rf "$site/spacebot_ros" "$root/build"
+  echo "$root" > "$site/spacebot_ros-checkout.pth"
+  share="$venv/share/spacebot_ros"
+  for item in config msg_defs package.xml; do
+    rm -rf "${share:?}/$item"
+    ln -s "$root/$item" "$share/$item"
+  done
+  echo "$inst_hash" > "$pkg_stamp"
 fi

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from spacebot_ros.params import ConfigError
 from spacebot_ros.params.arguments import add_params_arguments, params_from_args
+from spacebot_ros.params.loader import files_read
 from spacebot_ros.sim.summary import format_summary
 
 EXIT_BAD_INPUT = 2
@@ -45,6 +46,8 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     from spacebot_ros.sim.simulator import Simulator  # heavy imports only once input is good
 
     sim = Simulator(params)
+    print(f"spacebot-sim: parameter files: {files_read(params)}",
+          file=sys.stderr)
     print(f"spacebot-sim: scenario {params.shared['run.name']!r}, "
           f"{params.shared['run.duration']:g} s at dt = {params.shared['run.dt']:g} s",
           file=sys.stderr)

@@ -13,19 +13,28 @@ from spacebot_ros.params import Params
 from spacebot_ros.params.schema import SHARED
 
 
-def git_revision() -> str | None:
-    """``git describe`` of the checkout the code runs from, if it is one."""
+def _git(*args: str) -> str | None:
     from spacebot_ros.paths import source_root
 
     root = source_root()
     if root is None:
         return None
     try:
-        out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"],
-                             capture_output=True, text=True, timeout=5, check=True)
+        out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                             timeout=5, check=True)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None
+
+
+def git_revision() -> str | None:
+    """``git describe --always --dirty`` of the checkout the code runs from, if it is one."""
+    return _git("describe", "--always", "--dirty")
+
+
+def git_commit() -> str | None:
+    """The full commit hash of that checkout (provenance that survives a rebase of tags)."""
+    return _git("rev-parse", "HEAD")
 
 
 def run_info(params: Params, kind: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -34,6 +43,7 @@ def run_info(params: Params, kind: str, extra: dict[str, Any] | None = None) -> 
     info: dict[str, Any] = {
         "spacebot_ros": __version__,
         "git_revision": git_revision(),
+        "git_commit": git_commit(),
         "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "kind": kind,
         "name": params.shared["run.name"],

@@ -37,6 +37,7 @@ from spacebot_ros.bringup.preflight import preflight
 from spacebot_ros.bringup.report import format_timing, summarize
 from spacebot_ros.bringup.supervisor import Bringup
 from spacebot_ros.params import ConfigError
+from spacebot_ros.params.loader import files_read
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -77,6 +78,7 @@ def execute(run: Bringup) -> int:
         ).resolve()
     with tempfile.TemporaryDirectory(prefix="spacebot-bringup-") as tmp:
         try:
+            run.say(f"parameter files: {files_read(params)}")
             run.say(
                 f"scenario {params.shared['run.name']!r}, {run.mode}, "
                 f"{params.shared['run.duration']:g} s at dt = {params.shared['run.dt']:g} s;"

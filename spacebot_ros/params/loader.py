@@ -328,3 +328,8 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
             f"{src('plant', 'payload.capture_time')}: plant.payload.capture_time = "
             f"{plant['payload.capture_time']!r}: must fall inside the run; allowed: "
             f"[0, run.duration = {shared['run.duration']!r})")
+
+
+def files_read(params: Params) -> str:
+    """The parameter files a run read, resolved (what every run prints first)."""
+    return ", ".join(str(Path(f).resolve()) for f in params.files) or "(none)"
