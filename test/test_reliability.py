@@ -40,7 +40,8 @@ def env() -> dict[str, str]:
     return graph_env()
 
 
-def _bringup(tmp: Path, env: dict[str, str], *args: str) -> subprocess.Popen:
+def _bringup(tmp: Path, env: dict[str, str], *args: str, session: bool = False
+             ) -> subprocess.Popen:
     cmd = [
         sys.executable,
         "-m",
@@ -54,7 +55,8 @@ def _bringup(tmp: Path, env: dict[str, str], *args: str) -> subprocess.Popen:
         *args,
     ]
     return subprocess.Popen(
-        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        start_new_session=session,  # its own process group, for a terminal's Ctrl-C
     )
 
 
@@ -122,6 +124,7 @@ def test_killed_controller_fails_the_run_naming_it_and_its_signal(killed):
     code, err, _, _ = killed
     assert code == 1, err
     assert "controller exited during the run with signal SIGKILL" in err, err
+
 
 
 def test_plant_watchdog_applies_zero_torque_within_its_timeout_after_the_kill(killed):
@@ -296,7 +299,10 @@ def test_unwritable_bag_directory_is_refused_before_anything_starts(env, tmp_pat
     assert f"bag directory {blocker / 'bags'}" in out.stderr and "nothing was started" in out.stderr
     assert "starting plant" not in out.stderr
     out = _refused(tmp_path, env, "--bag-root", "/proc/spacebot_bags")  # read-only, even for root
-    assert out.returncode == 2 and "is not writable" in out.stderr, out.stderr
+    assert out.returncode == 2, out.stderr
+    # the directory asked for is named first, then why (not just "/proc: No such file")
+    assert "bag directory /proc/spacebot_bags cannot be written: " in out.stderr, out.stderr
+    assert "(no new directory can be made in /proc)" in out.stderr
 
 
 def test_missing_interface_package_is_refused_before_anything_starts(env, tmp_path):
@@ -517,3 +523,28 @@ def test_a_running_node_refuses_every_parameter_change_use_sim_time_included(env
         live.close()
         plant.kill()
         plant.wait(timeout=30)
+
+
+def test_ctrl_c_to_the_whole_process_group_stops_cleanly_and_warns_once(env, tmp_path):
+    """A terminal's Ctrl-C signals every process of the group: each node gets SIGINT itself
+    and then bringup's 'stop'. The plant answers once (one 'stopped at step' warning)."""
+    proc = _bringup(tmp_path, env, "--duration", "30.0", session=True)
+    seen = _wait_started(proc)
+    _wait_sim_time(proc, seen, 1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, rest = proc.communicate(timeout=120)
+    err = "".join(seen) + rest
+    assert proc.returncode == 130, err
+    assert err.count("stopped at step") == 1, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    assert (bag / "metadata.yaml").is_file()
+
+
+def test_a_failure_message_ends_cleanly_when_the_node_wrote_nothing():
+    from spacebot_ros.bringup.processes import Child
+
+    quiet = Child("controller", None)
+    assert quiet.explain("controller exited with signal SIGKILL") == (
+        "controller exited with signal SIGKILL")  # no dangling colon
+    quiet.lines.append("boom")
+    assert quiet.explain("controller exited") == "controller exited:\n    [controller] boom"

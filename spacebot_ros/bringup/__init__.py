@@ -108,7 +108,7 @@ def execute(run: Bringup) -> int:
         code = child.proc.returncode
         named = any(p.startswith(f"{name} exited") for p in run.problems)
         if code not in (0, None) and not run.interrupted and not named and not run.faulted:
-            run.problems.append(f"{name} exited with code {code}:\n{child.tail()}")
+            run.problems.append(child.explain(f"{name} exited with code {code}"))
     result = summarize(run, reports, bag_dir)
     if run.interrupted:
         run.say(f"interrupted; bag {bag_dir} finalized" if bag_dir else "interrupted")

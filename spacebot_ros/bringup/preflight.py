@@ -58,11 +58,11 @@ def bag_root_unwritable(root: Path) -> str | None:
         probe = probe.parent
     if not probe.is_dir():
         return f"bag directory {root}: {probe} is not a directory"
-    try:
-        with tempfile.TemporaryFile(dir=probe):
-            pass
+    try:  # what the recorder will do: create directories below the nearest existing one
+        tempfile.TemporaryDirectory(dir=probe).cleanup()
     except OSError as exc:
-        return f"bag directory {root} is not writable ({probe}: {exc.strerror})"
+        where = "" if probe == root else f" (no new directory can be made in {probe})"
+        return f"bag directory {root} cannot be written: {exc.strerror}{where}"
     return None
 
 

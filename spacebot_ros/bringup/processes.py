@@ -38,6 +38,11 @@ class Child:
     def tail(self, n: int = 15) -> str:
         return "\n".join(f"    [{self.name}] {line}" for line in self.lines[-n:])
 
+    def explain(self, headline: str) -> str:
+        """``headline``, then the node's last lines when it wrote any (no dangling colon)."""
+        tail = self.tail()
+        return f"{headline}:\n{tail}" if tail else headline
+
 
 def pump_output(child: Child, events: queue.SimpleQueue, out: IO[str], echo: bool) -> None:
     """Read one child's output: protocol lines become events, the rest is shown."""

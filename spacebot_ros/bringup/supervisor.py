@@ -137,7 +137,7 @@ class Bringup:
             ev = self.next_event(0.1)
             if ev and ev[1] in ("exit", "error") and not self.children[ev[0]].ready:
                 self.problems.append(
-                    f"{ev[0]} stopped before its peers matched:\n" + self.children[ev[0]].tail()
+                    self.children[ev[0]].explain(f"{ev[0]} stopped before its peers matched")
                 )
                 return False
             if time.monotonic() - t0 > timeout:
@@ -181,18 +181,18 @@ class Bringup:
                 if self.torque_silent(plant.progress, now):
                     return False
             if event == "exit":
-                self.problems.append(
+                self.problems.append(self.children[name].explain(
                     f"{name} exited during the run with {exit_status(self.children[name].proc)}"
-                    ":\n" + self.children[name].tail()
-                )
+                ))
                 self.faulted = True  # the others' codes are the consequence, not the cause
                 self.fault_grace()
                 return False
         self.loop_wall = time.monotonic() - t0
         if not plant.finished.get("complete"):
             self.problems.append(
-                f"plant stopped at step {plant.finished.get('steps')} of "
-                f"{self.steps}:\n{plant.tail()}"
+                plant.explain(
+                    f"plant stopped at step {plant.finished.get('steps')} of {self.steps}"
+                )
             )
             return False
         return True

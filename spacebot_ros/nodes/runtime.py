@@ -327,6 +327,7 @@ def run_node(
     signal.signal(signal.SIGTERM, on_signal)
     start = time.monotonic()
     ready = [False]
+    stopping = [False]
     timeout = float(params["graph.ready_timeout"])
 
     def poll() -> None:
@@ -348,7 +349,11 @@ def run_node(
             except queue.Empty:
                 break
             if words[0] in ("stop", "eof"):
-                impl.on_stop()
+                # Ctrl-C reaches a node twice (its own SIGINT, then bringup's "stop"): once is
+                # the node's answer, so its warning is printed once
+                if not stopping[0]:
+                    stopping[0] = True
+                    impl.on_stop()
             else:
                 impl.on_command(words)
 

@@ -31,7 +31,7 @@ class ParamSpec:
     def allowed(self) -> str:
         """Human-readable statement of what values are allowed."""
         kind = {
-            DOUBLE: "a floating-point number (write 1.0, not 1)",
+            DOUBLE: "a floating-point number",
             INTEGER: "an integer",
             BOOL: "true or false",
             STRING: "a string",
@@ -45,7 +45,9 @@ class ParamSpec:
         if self.low is not None or self.high is not None:
             lo = "-inf" if self.low is None else f"{self.low:g}"
             hi = "inf" if self.high is None else f"{self.high:g}"
-            parts.append(f"each in {'(' if self.low_open else '['}{lo}, {hi}]")
+            scalar = self.type in (DOUBLE, INTEGER)
+            bracket = "(" if self.low_open else "["
+            parts.append(f"{'' if scalar else 'each '}in {bracket}{lo}, {hi}]")
         if self.length is not None:
             parts.append(f"of length {self.length}")
         if self.length_of is not None:
