@@ -1,4 +1,4 @@
-# Capture-event scenario (spec section 3): layer over config/default.yaml, e.g.
+# Capture-event scenario (docs/method.md §1, capture): layer over config/default.yaml, e.g.
 #   spacebot sim -p config/default.yaml -p config/scenario_capture.yaml
 # The robot starts without the payload (so the nominal model is exact) and captures it at
 # payload.capture_time in a perfectly inelastic, momentum-conserving merge; the payload spins at

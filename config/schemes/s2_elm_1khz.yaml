@@ -22,13 +22,13 @@ plant:
 controller:
   ros__parameters:
     scheme: s2_elm
-    # M_ii from the nominal model: 1 / (M_nom^-1)_ii (spec section 5)
+    # M_ii from the nominal model: 1 / (M_nom^-1)_ii (docs/method.md §4.2)
     mii: effective
     gains:
       K: [400.0, 400.0, 400.0, 400.0]
       Lambda: [2.0, 2.0, 2.0, 2.0]
     # the planner's low-passed qdd_d (planner qdd.mode: filtered) is fed forward and into
-    # the network input; with qdd.mode raw this must be false (spec section 4 pitfall)
+    # the network input; with qdd.mode raw this must be false (docs/method.md §3.3, the q̈_d pitfall)
     use_qdd_d: true
     # N m; only the first ~0.1 s (qdot_d(0) != thetadot(0)) reaches it on the paper scenario
     torque_limit: [500.0, 500.0, 500.0, 500.0]
@@ -36,7 +36,7 @@ controller:
     adaptive:
       hidden_nodes: 60
       # inputs divided by (2 rad/s^2, 1 rad/s, pi rad, 0.01 rad, 0.05 rad/s): with the paper's
-      # raw inputs the features cannot see e (docs/method_controller.md)
+      # raw inputs the features cannot see e (docs/method.md §4.3)
       input_scaling: scaled
       gamma: 100.0
       # sigma-modification: without it the four per-joint laws, coupled through the arm,
