@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from spacebot_ros.params import ConfigError, Params, load_params
+from spacebot_ros.params.arguments import add_params_arguments
 from spacebot_ros.params.graph_schema import GRAPH_PARAMS
 from spacebot_ros.params.loader import check_value, parse_override
 from spacebot_ros.params.schema import SCHEMA, SHARED
@@ -29,24 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         "variable is set; pick a ROS_DOMAIN_ID of your own. docs/graph.md explains the "
         "timing modes, QoS, and how to run nodes on other machines (--only).",
     )
-    parser.add_argument(
-        "--params",
-        "-p",
-        action="append",
-        metavar="FILE",
-        default=None,
-        help="ROS 2 parameter YAML file; repeat to layer files (later wins). "
-        f"Default: {default_params_file()}",
-    )
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="SECTION:KEY=VALUE",
-        help="override one parameter, e.g. plant:disturbance.enabled=false or "
-        "run.duration=2.0 (shared keys need no section)",
-    )
-    parser.add_argument("--duration", type=float, help="simulated seconds (run.duration)")
+    add_params_arguments(parser)  # -p/--params, --set, --duration: as every command
     parser.add_argument(
         "--mode",
         choices=("lockstep", "realtime"),
