@@ -256,8 +256,10 @@ def test_nan_torques_from_a_foreign_publisher_are_refused_and_the_state_stays_fi
     try:
         # A generous watchdog timeout: this test is about NaN refusal, not about a loaded
         # machine's scheduling gaps (which the watchdog would rightly report).
+        # --no-domain-check: the foreign torque publisher is on the domain on purpose (the
+        # busy-domain check rightly finds it)
         proc = _bringup(tmp_path, env, "--duration", "2.0", "--mode", "realtime", "--no-record",
-                        "--set", "graph.torque_timeout=1.0")
+                        "--set", "graph.torque_timeout=1.0", "--no-domain-check")
         _, err = proc.communicate(timeout=90)
     finally:
         live.close()
