@@ -24,11 +24,21 @@ from typing import Any
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from spacebot_ros.analysis.runmeta import (  # noqa: F401 - re-exported for callers
+    IDENTIFIER_KINDS,
+    SHARED_SECTION,
+    RunPlan,
+    default_label,
+    identifier_kind,
+    planner_choice,
+    run_plan,
+    section,
+    topic_names,
+)
 from spacebot_ros.analysis.series import KeptSeries
 from spacebot_ros.bag.topics import RUN_INFO_KEY, TOPICS
 from spacebot_ros.metrics import WindowStats
 
-SHARED_SECTION = "/**"  # the shared section of the parameter files (params.schema.SHARED)
 MOMENTUM_TYPE = "spacebot_msgs/msg/Momentum"
 IDENTIFIER_TYPE = "spacebot_msgs/msg/IdentifierState"
 DEFAULT_MOMENTUM_TOPIC = "/spacebot/momentum"
@@ -67,8 +77,41 @@ class RunData:
     message_counts: dict[str, int]
     duration_s: float
     notes: list[str] = field(default_factory=list)
+    plan: RunPlan = field(default_factory=lambda: RunPlan(None, None, None, None))
+    window_source: str = "given"  # "run_info", "--window" or "paper default" (no run_info)
+    ran_s: float = 0.0  # simulated time the bag covers: last joint_states stamp + one step
     kept_bytes: int = 0  # memory held by the kept series while reading
     peak_pending: int = 0  # most unpaired samples held at once while pairing e = θ − q_d
+
+    @property
+    def cut_short(self) -> bool:
+        """True when the bag ends before the run's planned duration (Ctrl-C, a killed node)."""
+        d, dt = self.plan.duration_s, self.plan.dt_s or 0.0
+        return d is not None and self.ran_s < d - max(0.5 * dt, 1e-9)
+
+    @property
+    def covered(self) -> tuple[float, float]:
+        """The part of the metrics window the run reached: (lo, min(hi, ran))."""
+        lo, hi = self.window
+        return (lo, min(hi, self.ran_s)) if self.cut_short else (lo, hi)
+
+    def extent_text(self) -> str:
+        """'ran 9.7 of 40 s (cut short)' / 'ran the full 40 s' / 'ran 12.3 s' (no plan)."""
+        d = self.plan.duration_s
+        if d is None:
+            return f"ran {self.ran_s:.4g} s (planned duration not recorded)"
+        if self.cut_short:
+            return f"ran {self.ran_s:.4g} of {d:g} s (CUT SHORT)"
+        return f"ran the full {d:g} s"
+
+    def window_text(self) -> str:
+        """The metrics window as analysed, with what a cut-short run actually covered."""
+        lo, hi = self.window
+        if not self.cut_short or self.ran_s >= hi:
+            return f"{lo:g}–{hi:g} s"
+        if self.ran_s <= lo:
+            return f"{lo:g}–{hi:g} s (no sample: {self.extent_text()})"
+        return f"{lo:g}–{self.ran_s:.4g} s of {lo:g}–{hi:g} s ({self.extent_text()})"
 
     @property
     def planner(self) -> dict[str, Any]:
@@ -88,15 +131,6 @@ SERIES_UNITS: dict[str, str] = {
     "momentum": "kg m/s | kg m^2/s",
     "theta_hat": "(regression units)",
 }
-
-
-def section(info: dict[str, Any] | None, name: str) -> dict[str, Any]:
-    """One parameter section of a run's metadata ({} when the bag carries none)."""
-    if not info:
-        return {}
-    params = info.get("parameters") or {}
-    sec = params.get(name)
-    return sec if isinstance(sec, dict) else {}
 
 
 def resolve_bag(path: str | Path) -> Path:
@@ -185,57 +219,6 @@ def read_run_info(reader: AnyReader) -> tuple[dict[str, Any] | None, str]:
     return None, "none"
 
 
-def topic_names(info: dict[str, Any] | None) -> dict[str, str]:
-    """Topic names of a run: those its parameters name (``topics.*``), else the defaults."""
-    shared = section(info, SHARED_SECTION)
-    return {key: str(shared.get(f"topics.{key}", spec.name)) for key, spec in TOPICS.items()}
-
-
-def default_label(info: dict[str, Any] | None, path: Path) -> str:
-    """run.name plus planner/controller choices, or the directory name without metadata."""
-    if not info:
-        return path.name
-    name = info.get("name") or section(info, SHARED_SECTION).get("run.name") or path.name
-    choices = [c for c in (planner_choice(info), section(info, "controller").get("scheme")) if c]
-    return f"{name} ({', '.join(str(c) for c in choices)})" if choices else str(name)
-
-
-IDENTIFIER_KINDS = ("sw_rls", "forgetting", "rls_forgetting", "rls")
-IDENTIFYING_READINGS = ("theta", "payload")
-
-
-def identifier_kind(info: dict[str, Any] | None) -> str | None:
-    """Which online identifier the planner ran (rls, forgetting, sw_rls), from run_info.
-
-    The planner schema (params/planner_schema.py) always carries ``identifier.kind``, but only
-    ``kind: arns`` with ``reading: theta|payload`` identifies anything; other planners report
-    None. Without those keys (another schema), any identifier-named value is taken.
-    """
-    planner = section(info, "planner")
-    ident = planner.get("identifier.kind", planner.get("identifier"))
-    if "kind" in planner or "reading" in planner:
-        if planner.get("kind") != "arns" or planner.get("reading") not in IDENTIFYING_READINGS:
-            return None
-        return str(ident).lower() if ident else None
-    if isinstance(ident, str) and ident.lower() in IDENTIFIER_KINDS:
-        return ident.lower()
-    for value in planner.values():
-        if isinstance(value, str) and value.lower() in IDENTIFIER_KINDS:
-            return value.lower()
-    return None
-
-
-def planner_choice(info: dict[str, Any] | None) -> str | None:
-    """The planner's kind, with its reading and identifier (e.g. ``arns/theta/sw_rls``)."""
-    planner = section(info, "planner")
-    parts = [planner.get("kind")]
-    if planner.get("kind") == "arns":
-        parts.append(planner.get("reading"))
-    parts.append(identifier_kind(info))
-    parts = [str(p) for p in dict.fromkeys(parts) if p]
-    return "/".join(parts) or None
-
-
 class _RunReader:
     """One streaming pass over a bag; per-topic handlers fill metrics and kept series."""
 
@@ -260,6 +243,7 @@ class _RunReader:
         self.types: dict[str, str] = {}
         self.joint_names: list[str] = []
         self.n = 0
+        self.last_js = 0  # header stamp (ns) of the latest joint_states
         self.err_stats: WindowStats | None = None
         self.omega_stats = WindowStats(window[0], window[1], 1)
         self.kept: dict[str, KeptSeries] = {}
@@ -327,6 +311,7 @@ class _RunReader:
                 f"joint_states at stamp {k / 1e9:.6f} s has {len(pos)} positions, "
                 f"the first had {self.n}"
             )
+        self.last_js = k
         ref = self.pend_ref.pop(k, None)
         if ref is None:
             if self.has_ref:
@@ -556,27 +541,38 @@ class _RunReader:
         return preferred if preferred in topics else topics[0]
 
 
+PAPER_WINDOW_S = (5.0, 40.0)  # paper_values.WINDOW_S: used when a bag names no window
+
+
 def read_run(
     path: str | Path,
-    window: tuple[float, float] = (5.0, 40.0),
+    window: tuple[float, float] | None = None,
     max_points: int | None = 20_000,
     label: str | None = None,
 ) -> RunData:
     """Analyse one bag: metrics over ``window`` (s) and series of at most ``max_points``.
 
-    Raises AnalysisError naming the bag and the problem for anything that is not a readable
-    spacebot run (missing, unfinalized, truncated, corrupted, foreign).
+    ``window=None`` takes the run's own ``run.metrics_window`` from its run_info (a capture
+    run's is 10-40 s), else the paper's 5-40 s. Raises AnalysisError naming the bag and the
+    problem for anything that is not a readable spacebot run (missing, unfinalized,
+    truncated, corrupted, foreign).
     """
     bag = resolve_bag(path)
-    lo, hi = float(window[0]), float(window[1])
-    if not lo <= hi:
-        raise AnalysisError(bag, f"empty metrics window {lo:g}-{hi:g} s")
     rr: _RunReader | None = None
     opened = False
     try:
         with AnyReader([bag]) as reader:
             opened = True
             info, source = read_run_info(reader)
+            plan = run_plan(info)
+            if window is not None:
+                lo, hi, window_source = float(window[0]), float(window[1]), "--window"
+            elif plan.window is not None:
+                (lo, hi), window_source = plan.window, "run_info"
+            else:
+                (lo, hi), window_source = PAPER_WINDOW_S, "paper default"
+            if not lo <= hi:
+                raise BagContentError(f"empty metrics window {lo:g}-{hi:g} s")
             rr = _RunReader(reader, topic_names(info), (lo, hi), max_points)
             duration = reader.duration / 1e9 if reader.message_count else 0.0
             rr.run()
@@ -597,7 +593,18 @@ def read_run(
         "omega0_deg_s": rr.omega_stats.result(),
         "pairs": {"matched": rr.matched, "unmatched": rr.unmatched},
     }
+    step = plan.dt_s or 0.0
+    ran = rr.last_js / 1e9 + step
     notes = list(rr.notes)
+    if plan.duration_s is not None and ran < plan.duration_s - max(0.5 * step, 1e-9):
+        notes.append(
+            f"cut short: ran {ran:.4g} of {plan.duration_s:g} s; the metrics cover "
+            + (
+                f"{lo:g}–{ran:.4g} s of the {lo:g}–{hi:g} s window"
+                if lo < ran < hi
+                else ("none of" if ran <= lo else "all of") + f" the {lo:g}–{hi:g} s window"
+            )
+        )
     if rr.has_ref and rr.matched == 0:
         notes.append("no joint_states/reference pair shares a header stamp: no tracking error")
     elif rr.unmatched:
@@ -627,6 +634,9 @@ def read_run(
         message_counts=rr.counts,
         duration_s=duration,
         notes=notes,
+        plan=plan,
+        window_source=window_source,
+        ran_s=ran,
         kept_bytes=sum(ks.nbytes for ks in rr.kept.values()),
         peak_pending=rr.peak_pending,
     )

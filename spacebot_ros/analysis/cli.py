@@ -48,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
         nargs=2,
         type=float,
         metavar=("LO", "HI"),
-        default=WINDOW_S,
-        help="metrics window in seconds (default: the paper's %(default)s)",
+        default=None,
+        help="metrics window in seconds for every run (default: each run's own "
+        "run.metrics_window from its metadata, e.g. 10-40 s for a capture run; the "
+        f"paper's {WINDOW_S[0]:g}-{WINDOW_S[1]:g} s for a bag that names none)",
     )
     p.add_argument(
         "--label",
@@ -167,9 +169,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Analyse the bags named in ``argv``; 0 on success, 2 when any input is bad."""
     args = build_parser().parse_args(argv)
     err = sys.stderr
-    lo, hi = args.window
-    if not lo < hi:
-        print(f"{PROG}: --window {lo:g} {hi:g}: LO must be below HI", file=err)
+    window = tuple(args.window) if args.window is not None else None
+    if window is not None and not window[0] < window[1]:
+        print(f"{PROG}: --window {window[0]:g} {window[1]:g}: LO must be below HI", file=err)
         return EXIT_BAD_INPUT
     bags = expand_bags(args.bags)
     if len(args.label) > len(bags):
@@ -182,7 +184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for i, bag in enumerate(bags):
         label = args.label[i] if i < len(args.label) else None
         try:
-            runs.append(read_run(bag, (lo, hi), max_points, label))
+            runs.append(read_run(bag, window, max_points, label))
         except AnalysisError as exc:
             if args.debug:
                 raise
@@ -198,7 +200,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: {exc}", file=err)
         return EXIT_BAD_INPUT
 
-    print(f"runs ({len(runs)}), metrics window {lo:g}–{hi:g} s:")
+    windows = {r.window_text() for r in runs}
+    print(
+        f"runs ({len(runs)}), metrics window "
+        + (next(iter(windows)) if len(windows) == 1 else "per run (see each run's window)")
+        + (" (--window)" if window is not None else "")
+        + ":"
+    )
     for i, run in enumerate(runs, 1):
         print("\n".join(describe_run(i, run)))
         for note in run.notes:
@@ -209,7 +217,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print("\n".join(f"    {line}" for line in str(text).splitlines()))
     tables = build_tables(runs, paper)
     print()
-    print(tables_markdown(tables, (lo, hi)))
+    print(tables_markdown(tables))
 
     out = Path(args.out) if args.out else default_out_dir([r.path for r in runs])
     try:
@@ -222,10 +230,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             paths, fig_notes = write_figures(runs, out, dpi=args.dpi)
             figures = {name: p.name for name, p in paths.items()}
         (out / "tables.md").write_text(
-            document_markdown(runs, tables, (lo, hi), figures, fig_notes)
+            document_markdown(runs, tables, figures, fig_notes)
         )
-        (out / "tables.csv").write_text(tables_csv(tables, (lo, hi)))
-        (out / "summary.json").write_text(summary_json(runs, tables, (lo, hi), figures, fig_notes))
+        (out / "tables.csv").write_text(tables_csv(tables))
+        (out / "summary.json").write_text(summary_json(runs, tables, figures, fig_notes))
     except OSError as exc:
         if args.debug:
             raise

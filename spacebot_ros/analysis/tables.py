@@ -2,7 +2,10 @@
 
 Table 3: mean joint tracking error (deg); Table 4: its "mean square", reported as RMS (deg);
 Table 5: mean spacecraft angular velocity (deg/s); Table 6: its RMS (deg/s); all over one
-window (default 5-40 s, as in the paper). Optional columns hold the paper's own values.
+window: each run's own ``run.metrics_window`` (a capture run's is 10-40 s; the paper's 5-40 s
+when the bag names none) unless ``--window`` sets one for all. A column's heading says its
+window when the runs' differ, and a run cut short says how far it got. Optional columns hold
+the paper's own values (5-40 s).
 """
 
 from __future__ import annotations
@@ -13,11 +16,11 @@ import io
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from spacebot_ros.analysis.bagread import RunData, planner_choice, section
-from spacebot_ros.analysis.paper_values import SCHEMES, paper_table_values
+from spacebot_ros.analysis.paper_values import SCHEMES, WINDOW_S, paper_table_values
 
 TABLE_DEFS: tuple[tuple[str, str, str, str, str], ...] = (
     # key, title, unit, metric group, statistic
@@ -57,6 +60,13 @@ class Table:
     columns: list[str]
     sources: list[str]  # per column: the bag path, or "paper S1".."paper S4"
     values: list[list[float]]  # values[row][column]
+    windows: list[tuple[float, float]] = field(default_factory=list)  # per column (s)
+    window_texts: list[str] = field(default_factory=list)  # per column, as covered
+
+    def window_heading(self) -> str:
+        """One window for the title when every column shares it, else 'window per column'."""
+        texts = set(self.window_texts)
+        return next(iter(texts)) if len(texts) == 1 else "window per column"
 
 
 def build_tables(runs: Sequence[RunData], paper: Sequence[str] = ()) -> list[Table]:
@@ -65,7 +75,11 @@ def build_tables(runs: Sequence[RunData], paper: Sequence[str] = ()) -> list[Tab
     names = next(
         (r.joint_names for r in runs if len(r.joint_names) == n), [f"j{i + 1}" for i in range(n)]
     )
+    windows = [r.window for r in runs] + [WINDOW_S] * len(paper)
+    texts = [r.window_text() for r in runs] + [f"{WINDOW_S[0]:g}–{WINDOW_S[1]:g} s"] * len(paper)
     columns = [r.label for r in runs] + [f"paper {k} ({SCHEMES[k].short})" for k in paper]
+    if len(set(texts)) > 1:  # the windows differ: each heading says its own
+        columns = [f"{c} [{w}]" for c, w in zip(columns, texts, strict=True)]
     sources = [str(r.path) for r in runs] + [f"paper {k}" for k in paper]
     tables = []
     for key, title, unit, group, stat in TABLE_DEFS:
@@ -78,7 +92,7 @@ def build_tables(runs: Sequence[RunData], paper: Sequence[str] = ()) -> list[Tab
             vals = paper_table_values(k)[key]
             cols.append([vals[i] if i < len(vals) else math.nan for i in range(len(rows))])
         values = [[c[i] for c in cols] for i in range(len(rows))]
-        tables.append(Table(key, title, unit, rows, columns, sources, values))
+        tables.append(Table(key, title, unit, rows, columns, sources, values, windows, texts))
     return tables
 
 
@@ -90,12 +104,11 @@ def _md_cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
-def tables_markdown(tables: Sequence[Table], window: tuple[float, float]) -> str:
+def tables_markdown(tables: Sequence[Table]) -> str:
     """The four tables as Markdown (also what the command prints)."""
-    lo, hi = window
     out = []
     for tab in tables:
-        out.append(f"### {tab.title} ({tab.unit}, {lo:g}–{hi:g} s)\n")
+        out.append(f"### {tab.title} ({tab.unit}, {tab.window_heading()})\n")
         out.append("| " + " | ".join([f"({tab.unit})"] + [_md_cell(c) for c in tab.columns]) + " |")
         out.append("|" + "---|" * (len(tab.columns) + 1))
         for name, row in zip(tab.rows, tab.values, strict=True):
@@ -104,7 +117,7 @@ def tables_markdown(tables: Sequence[Table], window: tuple[float, float]) -> str
     return "\n".join(out)
 
 
-def tables_csv(tables: Sequence[Table], window: tuple[float, float]) -> str:
+def tables_csv(tables: Sequence[Table]) -> str:
     """Long-format CSV: one line per table cell, full precision, empty for a missing value."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -124,7 +137,7 @@ def tables_csv(tables: Sequence[Table], window: tuple[float, float]) -> str:
     )
     for (key, _, unit, group, stat), tab in zip(TABLE_DEFS, tables, strict=True):
         for name, row in zip(tab.rows, tab.values, strict=True):
-            for col, src, v in zip(tab.columns, tab.sources, row, strict=True):
+            for col, src, win, v in zip(tab.columns, tab.sources, tab.windows, row, strict=True):
                 w.writerow(
                     [
                         key,
@@ -134,8 +147,8 @@ def tables_csv(tables: Sequence[Table], window: tuple[float, float]) -> str:
                         name,
                         col,
                         src,
-                        repr(window[0]),
-                        repr(window[1]),
+                        repr(float(win[0])),
+                        repr(float(win[1])),
                         "" if math.isnan(v) else repr(float(v)),
                     ]
                 )
@@ -169,17 +182,23 @@ def info_summary(info: dict[str, Any] | None) -> dict[str, Any] | None:
 def summary_json(
     runs: Sequence[RunData],
     tables: Sequence[Table],
-    window: tuple[float, float],
     figures: dict[str, str] | None = None,
     notes: Sequence[str] = (),
 ) -> str:
     """Everything machine-readable: inputs (metadata), metrics, tables, figure files."""
     doc = {
-        "window_s": list(window),
         "runs": [
             {
                 "label": r.label,
                 "bag": str(r.path),
+                "window_s": list(r.window),
+                "window_source": r.window_source,
+                "window_covered_s": list(r.covered),
+                "planned_duration_s": r.plan.duration_s,
+                "ran_s": r.ran_s,
+                "cut_short": r.cut_short,
+                "extent": r.extent_text(),
+                "capture_time_s": r.plan.capture_s,
                 "duration_s": r.duration_s,
                 "metadata_source": r.info_source,
                 "run_info": info_summary(r.info),
@@ -198,6 +217,8 @@ def summary_json(
                 "columns": t.columns,
                 "sources": t.sources,
                 "values": t.values,
+                "windows_s": [list(w) for w in t.windows],
+                "window_texts": t.window_texts,
             }
             for t in tables
         ],
@@ -214,6 +235,8 @@ def describe_run(index: int, run: RunData) -> list[str]:
     lines = [
         f"[{index}] {run.label}",
         f"    bag       : {run.path}  ({total} messages, {run.duration_s:.3f} s)",
+        f"    extent    : {run.extent_text()}",
+        f"    window    : {run.window_text()} (from {run.window_source})",
     ]
     if not info:
         lines.append("    metadata  : none in the bag (no run_info topic, no custom_data)")
@@ -259,7 +282,6 @@ def describe_run(index: int, run: RunData) -> list[str]:
 def document_markdown(
     runs: Sequence[RunData],
     tables: Sequence[Table],
-    window: tuple[float, float],
     figures: dict[str, str],
     notes: Sequence[str],
 ) -> str:
@@ -273,7 +295,7 @@ def document_markdown(
         "## Tables\n",
         "Mean-square columns are root mean squares, in the signal's unit. Joint error "
         "e = θ − q_d, joint_states and reference paired by header stamp.\n",
-        tables_markdown(tables, window),
+        tables_markdown(tables),
     ]
     all_notes = [f"{r.label}: {n}" for r in runs for n in r.notes] + list(notes)
     if all_notes:
