@@ -51,7 +51,7 @@ def test_capture_event_conserves_total_momentum(default_params):
             before = plant.momentum_with_free_payload()
         plant.step(np.zeros(4))
     assert plant.state.captured and before is not None
-    after = plant.momentum()
+    after = plant.robot_momentum()
     drift = _relative_drift(before, after)
     assert max(drift.values()) <= 1e-9, drift
     # The free payload's momentum was merged: it is not the arm's alone.
@@ -64,11 +64,11 @@ def test_robot_momentum_is_conserved_before_capture(default_params):
         "plant": {"payload.mode": "capture", "payload.capture_time": 1.0,
                   "disturbance.enabled": False}})
     plant = Plant(params.node("plant"))
-    m0 = plant.momentum()
+    m0 = plant.robot_momentum()
     for _ in range(900):
         plant.step(np.zeros(4))
     assert not plant.state.captured
-    drift = _relative_drift(m0, plant.momentum())
+    drift = _relative_drift(m0, plant.robot_momentum())
     assert max(drift.values()) <= 1e-9, drift
 
 

@@ -121,17 +121,25 @@ class Plant:
         return self.state.step * self.dt
 
     def momentum(self) -> Momentum:
-        """Total momentum of the robot (with the payload once it is held).
+        """Total momentum of robot + object (Eq. 10): what the capture conserves.
 
-        Before a capture the free payload is a separate body and is not simulated: the system
-        whose momentum is reported is the robot's. ``momentum_with_free_payload`` adds the
-        payload's momentum as it is at the grasp point, which is what the capture conserves.
+        Before a capture the free object is a separate body with its own momentum (m v_p,
+        and I w_p plus m r x v_p about the origin); leaving it out would make the reported
+        totals jump at the capture. The object is taken at the grasp point, where the merge
+        puts it, so P and L about the origin are continuous through the capture and, for an
+        object at rest (the capture scenario's v_p = 0), exactly conserved over the whole run.
+        L about the CoM uses the same placement: before the capture it moves with the grasp
+        point (the object's true position is known only at the capture).
         """
+        return self.momentum_with_free_payload()
+
+    def robot_momentum(self) -> Momentum:
+        """Momentum of the robot alone (with the payload once it is held)."""
         return self.model.momentum(self.state.q, self.state.v)
 
     def momentum_with_free_payload(self) -> Momentum:
         """Robot plus a free payload at the grasp point with its own velocity and spin."""
-        mom = self.momentum()
+        mom = self.robot_momentum()
         if self.state.captured or self.payload_mode != "capture":
             return mom
         m = self.payload.mass
