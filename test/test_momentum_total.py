@@ -47,4 +47,21 @@ def test_simulator_bag_momentum_has_no_jump_at_the_capture(default_params, tmp_p
     l_com = np.array([m.l_com for m in msgs])
     k = 300  # the capture step: its message is the state before the merge, the next after it
     assert abs(l_com[k + 1] - l_com[k]) < 1e-6 * abs(l_com[k])
-    assert result.momentum_drift["linear"] < 1e-9 and result.momentum_drift["angular_origin"] < 1e-9
+    # The drift compares the end with the start total, the object where it was (at rest at the
+    # grasp point of the capture): all three conserved, L about the CoM too.
+    assert max(result.momentum_drift.values()) < 1e-9, result.momentum_drift
+
+
+def test_a_moving_object_on_its_line_to_the_grasp_point_conserves_every_total(default_params):
+    over = {**CAPTURE, "payload.velocity": [0.3, -0.6], "disturbance.enabled": False}
+    plant = Plant(default_params.with_overrides({"plant": over}).node("plant"))
+    robot = []
+    for _ in range(500):
+        robot.append((plant.t, plant.robot_momentum()))
+        plant.step(np.array([0.4, -0.3, 0.2, -0.1]))
+    end = plant.momentum()
+    for t, r in robot[:300:25]:  # before the capture, with the object where its line puts it
+        m = plant.total_momentum(r, plant.object_position(t))
+        got = np.r_[m.linear, m.angular_cm, m.angular_origin]
+        want = np.r_[end.linear, end.angular_cm, end.angular_origin]
+        assert np.max(np.abs(got - want) / np.abs(want)) < 1e-9, (t, got, want)

@@ -319,6 +319,13 @@ class _RunReader:
                 self._bound_pending(self.pend_js)
         else:
             self._pair(k, pos, ref, self.pend_ref)
+        if self.state_kept.take():
+            self.state_kept.store(
+                k / 1e9,
+                np.concatenate((pos, msg.velocity))
+                if len(msg.velocity) == self.n
+                else np.r_[pos, np.full(self.n, np.nan)],
+            )
         if self.torque_from_effort is not None and self.torque_from_effort.take():
             self.torque_from_effort.store(k / 1e9, msg.effort)
 
@@ -412,14 +419,14 @@ class _RunReader:
         self._om_n = 0
 
     def on_pose(self, t_log: int, raw: bytes) -> None:
-        ks = self.kept["alpha_deg"]
+        ks = self.kept["base_pose"]
         if ks.take():
             msg = self._deser(raw, self.pose_type)
             st = msg.header.stamp
             q = msg.pose.orientation
             ks.store(
                 (st.sec * 1_000_000_000 + st.nanosec) / 1e9,
-                math.degrees(2.0 * math.atan2(q.z, q.w)),
+                (msg.pose.position.x, msg.pose.position.y, 2.0 * math.atan2(q.z, q.w)),
             )
 
     def on_torque(self, t_log: int, raw: bytes) -> None:
@@ -477,6 +484,7 @@ class _RunReader:
         self.first_joint_state(first[2])
         n = self.n
         self.series("tracking_error_deg", n, js_topic)
+        self.state_kept = self.series("joint_state", 2 * n, js_topic)  # theta, theta_dot [rad]
         self.has_ref = self.connect("reference", self.on_reference, required=False)
         if self.has_ref:
             self.ref_type = self.types[names["reference"]]
@@ -486,7 +494,7 @@ class _RunReader:
             self.series("omega0_deg_s", 1, names["base_twist"])
         if self.connect("base_pose", self.on_pose, required=False):
             self.pose_type = self.types[names["base_pose"]]
-            self.series("alpha_deg", 1, names["base_pose"])
+            self.series("base_pose", 3, names["base_pose"])  # x0, y0 [m], alpha [rad]
         self.torque_from_effort = None
         if self.connect("torque_cmd", self.on_torque, required=False):
             self.torque_type = self.types[names["torque_cmd"]]
@@ -616,10 +624,11 @@ def read_run(
             )
     if info is None:
         notes.append("no run metadata (no run_info topic, no metadata.yaml custom_data)")
-    alpha = rr.kept.get("alpha_deg")
     series = {name: (ks.t, ks.x) for name, ks in rr.kept.items() if ks.n}
-    if alpha is not None and alpha.n:  # α is wrapped to (-180, 180] by the quaternion
-        series["alpha_deg"] = (alpha.t, np.degrees(np.unwrap(np.radians(alpha.x), axis=0)))
+    if "base_pose" in series:  # α is wrapped to (-180, 180] by the quaternion
+        t_p, pose = series["base_pose"]
+        pose[:, 2] = np.unwrap(pose[:, 2])
+        series["alpha_deg"] = (t_p, np.degrees(pose[:, 2:3]))
     if rr.identifier_meta:
         metrics["identifier"] = rr.identifier_meta
     return RunData(

@@ -229,9 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             paths, fig_notes = write_figures(runs, out, dpi=args.dpi)
             figures = {name: p.name for name, p in paths.items()}
-        (out / "tables.md").write_text(
-            document_markdown(runs, tables, figures, fig_notes)
-        )
+        (out / "tables.md").write_text(document_markdown(runs, tables, figures, fig_notes))
         (out / "tables.csv").write_text(tables_csv(tables))
         (out / "summary.json").write_text(summary_json(runs, tables, figures, fig_notes))
     except OSError as exc:

@@ -4,16 +4,18 @@ Figures are built on ``matplotlib.figure.Figure`` with the Agg canvas, never thr
 no display, no global figure state, usable from any process (headless CI, a ROS node). Every
 function returns the Figure (or None with the reason it was skipped), so a test can check the
 plotted arrays instead of pixels. Lines are labelled with the run's name; each run keeps its
-colour across figures.
+colour across figures. Every figure goes through one helper (``panel_figure``): stacked panels
+sharing t, each run's metrics window shaded, a dashed line at the capture, one caption.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")  # headless; harmless if pyplot was never imported
 
@@ -21,6 +23,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from spacebot_ros.analysis.bagread import IDENTIFIER_KINDS, RunData, identifier_kind  # noqa: E402
+from spacebot_ros.analysis.momentum_split import angular_split  # noqa: E402
 
 COLORS = (
     "tab:blue",
@@ -45,29 +48,115 @@ class FigureResult:
     notes: list[str]
 
 
-def _new(rows: int, title: str) -> tuple[Figure, list]:
-    fig = Figure(figsize=(9.0, 1.2 + 2.1 * rows), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = [fig.add_subplot(rows, 1, i + 1) for i in range(rows)]
-    for ax in axes[1:]:
-        ax.sharex(axes[0])
-    fig.suptitle(title)
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    for ax in axes[:-1]:
-        ax.tick_params(labelbottom=False)
-    axes[-1].set_xlabel("time t [s]")
-    return fig, axes
+@dataclass
+class Curve:
+    """One plotted line: samples, legend label, colour and style (markers for saturation)."""
+
+    t: np.ndarray
+    y: np.ndarray
+    label: str
+    color: str
+    ls: str = "-"
+    lw: float = 0.8
+    marker: str | None = None  # points instead of a line
+
+
+@dataclass
+class Panel:
+    """One subplot: its curves, y label, and optional limit lines / robust scale."""
+
+    ylabel: str
+    curves: list[Curve] = field(default_factory=list)
+    limits: list[float] = field(default_factory=list)  # ±limit lines (e.g. torque limits)
+    robust: bool = False  # y scale from the bulk of the data, not from a start-up spike
 
 
 def _color(runs: Sequence[RunData], run: RunData) -> str:
     return COLORS[[id(r) for r in runs].index(id(run)) % len(COLORS)]
 
 
-def _window(ax, run: RunData) -> None:
-    lo, hi = run.window
-    ax.axvspan(lo, hi, color="0.95", zorder=0, label="_nolegend_")
-    ax.set_title(f"shaded: metrics window {lo:g}–{hi:g} s", fontsize="small", loc="right")
+def _robust_ylim(ax, panel: Panel) -> str | None:
+    """Scale to the 0.5-99.5 % range (padded, limits kept if near); say what is off scale."""
+    ys = [c.y[np.isfinite(c.y)] for c in panel.curves if c.marker is None and len(c.y)]
+    if not ys:
+        return None
+    y = np.concatenate(ys)
+    lo, hi = np.percentile(y, [0.5, 99.5])
+    span = max(hi - lo, 1e-12)
+    lo, hi = lo - 0.15 * span, hi + 0.15 * span
+    for lim in panel.limits:  # show the limit lines when they are within reach of the data
+        if lim <= 3 * max(abs(lo), abs(hi)):
+            lo, hi = min(lo, -1.05 * lim), max(hi, 1.05 * lim)
+    ax.set_ylim(lo, hi)
+    off = y[(y < lo) | (y > hi)]
+    if off.size:
+        worst = off[np.argmax(np.abs(off))]
+        return f"{off.size} samples off scale (peak {worst:.3g})"
+    return None
+
+
+def _caption(have: Sequence[RunData], shade: bool) -> str:
+    """One caption per figure: the shaded metrics window(s), the capture marker, cut runs."""
+    parts = []
+    if shade:
+        wins = sorted({r.window for r in have})
+        parts.append("shaded: metrics window " + ", ".join(f"{lo:g}–{hi:g} s" for lo, hi in wins))
+    caps = sorted({r.plan.capture_s for r in have if r.plan.capture_s is not None})
+    if caps:
+        parts.append("dashed: capture at " + ", ".join(f"{c:g} s" for c in caps))
+    parts += [f"{r.label}: {r.extent_text()}" for r in have if r.cut_short]
+    return "; ".join(parts)
+
+
+def panel_figure(
+    name: str,
+    title: str,
+    have: Sequence[RunData],
+    panels: Sequence[Panel],
+    notes: list[str],
+    shade: bool = True,
+    legend_each: bool = False,
+) -> FigureResult:
+    """The one figure helper: stacked time panels sharing t, each run's metrics window shaded,
+    a marker at every capture time, one caption, limit lines and robust scales."""
+    fig = Figure(figsize=(9.0, 1.2 + 2.1 * len(panels)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(len(panels), 1, i + 1) for i in range(len(panels))]
+    for ax in axes[1:]:
+        ax.sharex(axes[0])
+    fig.suptitle(title)
+    caps = sorted({r.plan.capture_s for r in have if r.plan.capture_s is not None})
+    wins = sorted({r.window for r in have}) if shade else []
+    for ax, panel in zip(axes, panels, strict=True):
+        ax.grid(True, alpha=0.3)
+        for lo, hi in wins:
+            ax.axvspan(lo, hi, color="0.93", zorder=0, label="_nolegend_")
+        for c in caps:
+            ax.axvline(c, color="k", ls="--", lw=0.8, alpha=0.6, label="_capture")
+        for c in panel.curves:
+            if c.marker is None:
+                ax.plot(c.t, c.y, color=c.color, lw=c.lw, ls=c.ls, label=c.label)
+            elif len(c.t):
+                ax.plot(c.t, c.y, ls="none", marker=c.marker, ms=4, color=c.color, label=c.label)
+        for lim in panel.limits:
+            ax.axhline(lim, color="tab:red", ls=":", lw=0.9, label="_limit")
+            ax.axhline(-lim, color="tab:red", ls=":", lw=0.9, label="_limit")
+        if panel.robust:
+            off = _robust_ylim(ax, panel)
+            if off:
+                ax.text(0.01, 0.97, off, transform=ax.transAxes, va="top", fontsize="x-small")
+        ax.set_ylabel(panel.ylabel)
+        if (legend_each or ax is axes[0]) and any(
+            not ln.get_label().startswith("_") for ln in ax.lines
+        ):
+            ax.legend(loc="best", fontsize="x-small")
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("time t [s]")
+    caption = _caption(have, shade)
+    if caption:
+        axes[0].set_title(caption, fontsize="small", loc="right")
+    return FigureResult(name, fig, notes)
 
 
 def _per_joint(
@@ -88,39 +177,98 @@ def _per_joint(
         return FigureResult(name, None, notes)
     n = max(r.series[key][1].shape[1] for r in have)
     names = next(r.joint_names for r in have if len(r.joint_names) == n)
-    fig, axes = _new(n, title)
-    for j, ax in enumerate(axes):
-        if shade:
-            _window(ax, have[0])
+    panels = []
+    for j in range(n):
+        panel = Panel(ylabel.format(i=j + 1, name=names[j] if j < len(names) else j + 1))
         for run in have:
             t, x = run.series[key]
             if j < x.shape[1]:
-                ax.plot(t, x[:, j], color=_color(palette or runs, run), lw=0.8, label=label(run))
-        ax.set_ylabel(ylabel.format(i=j + 1, name=names[j] if j < len(names) else j + 1))
-    axes[0].legend(loc="best", fontsize="small")
-    return FigureResult(name, fig, notes)
+                panel.curves.append(Curve(t, x[:, j], label(run), _color(palette or runs, run)))
+        panels.append(panel)
+    return panel_figure(name, title, have, panels, notes, shade)
+
+
+def _single(
+    runs: Sequence[RunData], key: str, name: str, title: str, ylabel: str, what: str, shade: bool
+) -> FigureResult:
+    """One panel, one line per run, for the one-channel series ``key``."""
+    have = [r for r in runs if key in r.series]
+    notes = [f"no {what} in {r.path}" for r in runs if key not in r.series]
+    if not have:
+        return FigureResult(name, None, notes)
+    panel = Panel(ylabel)
+    for run in have:
+        t, x = run.series[key]
+        panel.curves.append(Curve(t, x[:, 0], run.label, _color(runs, run)))
+    return panel_figure(name, title, have, [panel], notes, shade)
+
+
+def base_and_arm(run: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(t, H_w w0, H_wphi thetadot) of a run, its states paired by header stamp."""
+    need = ("joint_state", "base_pose", "omega0_deg_s")
+    if not all(k in run.series for k in need):
+        return None
+    t_js, js = run.series["joint_state"]
+    t_b, pose = run.series["base_pose"]
+    t_w, w = run.series["omega0_deg_s"]
+    common = np.intersect1d(np.intersect1d(t_js, t_b), t_w)
+    if not len(common):
+        return None
+    n = js.shape[1] // 2
+    i_js, i_b, i_w = (np.searchsorted(a, common) for a in (t_js, t_b, t_w))
+    out = angular_split(
+        run.info, common, pose[i_b], np.radians(w[i_w, 0]), js[i_js, :n], js[i_js, n:]
+    )
+    return None if out is None else (common, *out)
 
 
 def fig6_momentum(runs: Sequence[RunData]) -> FigureResult:
-    """Fig. 6: total linear and angular momentum (Eq. 10), from the bag's momentum topic."""
+    """Fig. 6: the base's and the arm's angular momentum (Eq. 10), and the drift of the totals.
+
+    Reactionless control keeps the base's share H_w w0 near zero while the arm's H_wphi
+    thetadot carries the momentum; the totals (robot + object, from the momentum topic) must
+    not drift, so their change since t = 0 gets its own axes.
+    """
     name = "fig6_momentum"
     have = [r for r in runs if "momentum" in r.series]
     notes = [f"no momentum data in {r.path}" for r in runs if "momentum" not in r.series]
     if not have:
         return FigureResult(name, None, notes)
-    fig, (ax_p, ax_l) = _new(2, "Fig. 6  Total linear / angular momentum of the system")
+    split = Panel("$L$ about the CoM [kg·m²/s]")
+    d_l = Panel("total $L - L(0)$ [kg·m²/s]")
+    d_p = Panel("total $P - P(0)$ [kg·m/s]")
     for run in have:
-        t, x = run.series["momentum"]
         c = _color(runs, run)
-        ax_p.plot(t, x[:, 0], color=c, lw=1.0, label=f"{run.label}: $P_x$")
-        ax_p.plot(t, x[:, 1], color=c, lw=1.0, ls="--", label=f"{run.label}: $P_y$")
-        ax_l.plot(t, x[:, 2], color=c, lw=1.0, label=f"{run.label}: $L$ about CoM")
-        ax_l.plot(t, x[:, 3], color=c, lw=1.0, ls="--", label=f"{run.label}: $L$ about origin")
-    ax_p.set_ylabel("linear momentum P [kg·m/s]")
-    ax_l.set_ylabel("angular momentum L [kg·m²/s]")
-    ax_p.legend(loc="best", fontsize="small")
-    ax_l.legend(loc="best", fontsize="small")
-    return FigureResult(name, fig, notes)
+        t, x = run.series["momentum"]
+        parts = base_and_arm(run)
+        if parts is None:
+            notes.append(f"{run.path}: no base/arm split (robot parameters or states missing)")
+        else:
+            ts, l_base, l_arm = parts
+            split.curves += [
+                Curve(ts, l_base, f"{run.label}: base $H_\\omega\\omega_0$", c, lw=1.0),
+                Curve(
+                    ts, l_arm, f"{run.label}: arm $H_{{\\omega\\phi}}\\dot\\theta$", c, "--", 1.0
+                ),
+            ]
+        d_l.curves += [
+            Curve(t, x[:, 2] - x[0, 2], f"{run.label}: about the CoM", c),
+            Curve(t, x[:, 3] - x[0, 3], f"{run.label}: about the origin", c, "--"),
+        ]
+        d_p.curves += [
+            Curve(t, x[:, 0] - x[0, 0], f"{run.label}: $P_x$", c),
+            Curve(t, x[:, 1] - x[0, 1], f"{run.label}: $P_y$", c, "--"),
+        ]
+    panels = ([split] if split.curves else []) + [d_l, d_p]
+    return panel_figure(
+        name,
+        "Fig. 6  Angular momentum of base and arm; drift of the total (robot + object)",
+        have,
+        panels,
+        notes,
+        shade=False,
+        legend_each=True,
+    )
 
 
 def _planner_identifier(run: RunData) -> str | None:
@@ -157,30 +305,51 @@ def fig7_planned_joint_rates(runs: Sequence[RunData]) -> FigureResult:
     )
 
 
+def theta_names(reading: str, m: int) -> list[str]:
+    """Name and unit of each identified coefficient (the planner's diagnostics layout)."""
+    if reading == "payload" and m == 7:
+        return [
+            "$m$ [kg]",
+            "$m c_x$ [kg·m]",
+            "$m c_y$ [kg·m]",
+            "$J$ [kg·m²]",
+            "$P_{0x}$ [kg·m/s]",
+            "$P_{0y}$ [kg·m/s]",
+            "$L_0$ [kg·m²/s]",
+        ]
+    if reading in ("theta", "nominal", "") and m >= 1:  # omega0 = c - a^T thetadot
+        return ["$c$ [rad/s]"] + [f"$a_{i}$ [(rad/s)/(rad/s)]" for i in range(1, m)]
+    return [f"$\\hat\\Theta_{{{k + 1}}}$ ({reading})" for k in range(m)]
+
+
 def fig7_theta_hat(runs: Sequence[RunData]) -> FigureResult:
-    """Fig. 7 (companion): the identifier's estimate Θ̂ (Eq. 16), when the bag carries it."""
+    """Fig. 7 (companion): the identifier's estimate Θ̂ (Eq. 16), one panel per coefficient."""
     name = "fig7_theta_hat"
     have = [r for r in runs if "theta_hat" in r.series]
+    notes = [
+        f"fig7_theta_hat skipped for {r.path}: no identifier_state topic in the bag "
+        + (
+            "(the in-process simulator does not record the planner's identifier; "
+            "plan-compare's and the node graph's bags do)"
+            if (r.info or {}).get("kind") == "sim"
+            else "(its planner records no identifier)"
+        )
+        for r in runs
+        if "theta_hat" not in r.series
+    ]
     if not have:
-        return FigureResult(name, None, [])
-    fig, (ax,) = _new(1, "Fig. 7  Identified coefficients $\\hat\\Theta$ (Eq. 16)")
-    styles = ("-", "--", ":", "-.")
+        return FigureResult(name, None, notes)
+    m = max(r.series["theta_hat"][1].shape[1] for r in have)
+    reading = str(have[0].metrics.get("identifier", {}).get("reading", ""))
+    labels = theta_names(reading, m)
+    panels = [Panel(labels[k]) for k in range(m)]
     for run in have:
         t, x = run.series["theta_hat"]
-        meta = run.metrics.get("identifier", {})
-        cols = int(meta.get("cols") or 1)
         for k in range(x.shape[1]):
-            ax.plot(
-                t,
-                x[:, k],
-                color=_color(runs, run),
-                lw=0.8,
-                ls=styles[k % len(styles)],
-                label=f"{run.label}: $\\hat\\Theta_{{{k // cols + 1},{k % cols + 1}}}$",
-            )
-    ax.set_ylabel("$\\hat\\Theta$ [regression units]")
-    ax.legend(loc="best", fontsize="x-small", ncols=2)
-    return FigureResult(name, fig, [])
+            panels[k].curves.append(Curve(t, x[:, k], run.label, _color(runs, run)))
+    return panel_figure(
+        name, "Fig. 7  Identified coefficients $\\hat\\Theta$ (Eq. 16)", have, panels, notes, False
+    )
 
 
 def fig8_tracking_error(runs: Sequence[RunData]) -> FigureResult:
@@ -198,47 +367,74 @@ def fig8_tracking_error(runs: Sequence[RunData]) -> FigureResult:
 
 def fig9_spacecraft_angular_velocity(runs: Sequence[RunData]) -> FigureResult:
     """Fig. 9: spacecraft angular velocity ω0, one line per scheme."""
-    name = "fig9_spacecraft_angular_velocity"
-    have = [r for r in runs if "omega0_deg_s" in r.series]
-    notes = [f"no base_twist in {r.path}" for r in runs if "omega0_deg_s" not in r.series]
-    if not have:
-        return FigureResult(name, None, notes)
-    fig, (ax,) = _new(1, "Fig. 9  Angular velocity of the spacecraft")
-    _window(ax, have[0])
-    for run in have:
-        t, x = run.series["omega0_deg_s"]
-        ax.plot(t, x[:, 0], color=_color(runs, run), lw=0.8, label=run.label)
-    ax.set_ylabel("$\\omega_0$ [deg/s]")
-    ax.legend(loc="best", fontsize="small")
-    return FigureResult(name, fig, notes)
+    return _single(
+        runs,
+        "omega0_deg_s",
+        "fig9_spacecraft_angular_velocity",
+        "Fig. 9  Angular velocity of the spacecraft",
+        "$\\omega_0$ [deg/s]",
+        "base_twist",
+        True,
+    )
 
 
 def base_attitude(runs: Sequence[RunData]) -> FigureResult:
     """Base attitude α(t) (unwrapped), what the reactionless planner tries to hold."""
-    name = "base_attitude"
-    have = [r for r in runs if "alpha_deg" in r.series]
-    notes = [f"no base_pose in {r.path}" for r in runs if "alpha_deg" not in r.series]
-    if not have:
-        return FigureResult(name, None, notes)
-    fig, (ax,) = _new(1, "Spacecraft attitude")
-    for run in have:
-        t, x = run.series["alpha_deg"]
-        ax.plot(t, x[:, 0], color=_color(runs, run), lw=1.0, label=run.label)
-    ax.set_ylabel("attitude $\\alpha$ [deg]")
-    ax.legend(loc="best", fontsize="small")
-    return FigureResult(name, fig, notes)
+    return _single(
+        runs,
+        "alpha_deg",
+        "base_attitude",
+        "Spacecraft attitude",
+        "attitude $\\alpha$ [deg]",
+        "base_pose",
+        False,
+    )
+
+
+def torque_limit(run: RunData, j: int) -> float | None:
+    """Joint j's torque limit (N m) from the run's controller parameters, if recorded."""
+    lim = run.controller.get("torque_limit")
+    if isinstance(lim, list | tuple):
+        lim = lim[j] if j < len(lim) else None
+    try:
+        v = float(lim)
+    except (TypeError, ValueError):
+        return None
+    return v if np.isfinite(v) and v > 0 else None
 
 
 def joint_torques(runs: Sequence[RunData]) -> FigureResult:
-    """Commanded joint torques (torque_cmd; applied effort when there is no command topic)."""
-    return _per_joint(
-        runs,
-        "torque_nm",
-        "Joint torques",
-        "$\\tau_{i}$ ({name}) [N·m]",
-        "joint_torques",
-        False,
-        "torques",
+    """Commanded joint torques with the controller's limits, saturation marks, robust scale."""
+    name = "joint_torques"
+    key = "torque_nm"
+    have = [r for r in runs if key in r.series]
+    notes = [f"no torques in {r.path}" for r in runs if key not in r.series]
+    if not have:
+        return FigureResult(name, None, notes)
+    n = max(r.series[key][1].shape[1] for r in have)
+    names = next(r.joint_names for r in have if len(r.joint_names) == n)
+    panels = []
+    for j in range(n):
+        name_j = names[j] if j < len(names) else j + 1
+        panel = Panel(f"$\\tau_{j + 1}$ ({name_j}) [N·m]", robust=True)
+        for run in have:
+            t, x = run.series[key]
+            if j >= x.shape[1]:
+                continue
+            c = _color(runs, run)
+            panel.curves.append(Curve(t, x[:, j], run.label, c))
+            lim = torque_limit(run, j)
+            if lim is not None:
+                panel.limits.append(lim)
+                sat = np.abs(x[:, j]) >= lim * (1 - 1e-9)
+                if sat.any():
+                    panel.curves.append(
+                        Curve(t[sat], x[sat, j], f"{run.label}: saturated", c, marker="x")
+                    )
+        panel.limits = sorted(set(panel.limits))
+        panels.append(panel)
+    return panel_figure(
+        name, "Joint torques (dotted red: ±torque_limit; x: saturated)", have, panels, notes, False
     )
 
 

@@ -114,5 +114,3 @@ def planner_choice(info: dict[str, Any] | None) -> str | None:
     parts.append(identifier_kind(info))
     parts = [str(p) for p in dict.fromkeys(parts) if p]
     return "/".join(parts) or None
-
-

@@ -89,6 +89,7 @@ class Plant:
         self.payload = PayloadParams.from_params(params)
         self.payload_mode = params["payload.mode"]
         self.capture_step: int | None = None
+        self.capture_point: np.ndarray | None = None  # grasp point (x, y) at the capture
         self.arm_only = RobotModel(self.robot)
         if self.payload_mode == "none":
             self.with_payload = self.arm_only
@@ -125,32 +126,49 @@ class Plant:
 
         Before a capture the free object is a separate body with its own momentum (m v_p,
         and I w_p plus m r x v_p about the origin); leaving it out would make the reported
-        totals jump at the capture. The object is taken at the grasp point, where the merge
-        puts it, so P and L about the origin are continuous through the capture and, for an
-        object at rest (the capture scenario's v_p = 0), exactly conserved over the whole run.
-        L about the CoM uses the same placement: before the capture it moves with the grasp
-        point (the object's true position is known only at the capture).
+        totals jump at the capture. Live, the object is taken at the grasp point, where the
+        merge puts it (its true position is known only once it is grasped): P and L about the
+        origin are then continuous through the capture and, for an object at rest (the
+        capture scenario's v_p = 0), exactly conserved over the whole run; L about the CoM is
+        continuous at the capture but moves with the grasp point before it. ``total_momentum``
+        recomputes a pre-capture total with the object where it really was.
         """
-        return self.momentum_with_free_payload()
+        if self.state.captured or self.payload_mode != "capture":
+            return self.robot_momentum()
+        return self.total_momentum(self.robot_momentum(), self.grasp_point())
 
     def robot_momentum(self) -> Momentum:
         """Momentum of the robot alone (with the payload once it is held)."""
         return self.model.momentum(self.state.q, self.state.v)
 
-    def momentum_with_free_payload(self) -> Momentum:
-        """Robot plus a free payload at the grasp point with its own velocity and spin."""
-        mom = self.robot_momentum()
-        if self.state.captured or self.payload_mode != "capture":
-            return mom
+    def grasp_point(self) -> np.ndarray:
+        """Where the payload's CoM sits when held: (x, y) of the payload frame now."""
+        return self.with_payload.frame_position(self.state.q, "payload_com")
+
+    def object_position(self, t: float) -> np.ndarray | None:
+        """The free object's CoM at time t once the capture fixed its line, else None.
+
+        It moves at v_p and is at the grasp point at the capture: r(t) = r_c + v_p (t - t_c).
+        """
+        if self.capture_point is None or self.capture_step is None:
+            return None
+        return self.capture_point + self.payload_velocity * (t - self.capture_step * self.dt)
+
+    def total_momentum(self, robot: Momentum, at: np.ndarray) -> Momentum:
+        """A pre-capture robot momentum plus the free object's with its CoM ``at`` (x, y)."""
         m = self.payload.mass
-        pos = self.with_payload.frame_position(self.state.q, "payload_com")
         p_pay = m * self.payload_velocity
-        lin = mom.linear + p_pay
-        com = (mom.com * self.arm_only.total_mass + m * pos) / (self.arm_only.total_mass + m)
-        l_origin = (mom.angular_origin + self.payload.inertia * self.payload_spin
-                    + float(pos[0] * p_pay[1] - pos[1] * p_pay[0]))
+        lin = robot.linear + p_pay
+        m_robot = self.arm_only.total_mass
+        com = (robot.com * m_robot + m * np.asarray(at, float)) / (m_robot + m)
+        l_origin = (robot.angular_origin + self.payload.inertia * self.payload_spin
+                    + float(at[0] * p_pay[1] - at[1] * p_pay[0]))
         l_cm = l_origin - float(com[0] * lin[1] - com[1] * lin[0])
         return Momentum(lin, l_cm, l_origin, com)
+
+    def momentum_with_free_payload(self) -> Momentum:
+        """Robot plus a free payload at the grasp point with its own velocity and spin."""
+        return self.momentum()
 
     def capture(self) -> None:
         """Perfectly inelastic, momentum-conserving merge of the free payload at the grasp point.
@@ -160,6 +178,7 @@ class Plant:
         so both are conserved exactly (up to the linear solve's round-off).
         """
         st = self.state
+        self.capture_point = self.grasp_point()
         jac = self.with_payload.frame_jacobian(st.q, "payload_com")
         h_pay = np.r_[self.payload.mass * self.payload_velocity,
                       self.payload.inertia * self.payload_spin]

@@ -76,6 +76,7 @@ class Simulator:
         bag = self._open_bag(bag_root) if bag_root is not None else None
         dt_ns = int(round(self.dt * 1e9))
         mom0 = self.plant.momentum()
+        robot0 = self.plant.robot_momentum()
         saturations = 0
         start = time.perf_counter()
         last_report = start
@@ -105,6 +106,9 @@ class Simulator:
                 bag.close()
         wall = time.perf_counter() - start
         mom1 = self.plant.momentum()
+        at0 = self.plant.object_position(0.0)
+        if at0 is not None:  # captured: the object's line is known, so is its start momentum
+            mom0 = self.plant.total_momentum(robot0, at0)
         metrics = {
             "window_s": [lo, hi],
             "tracking_error_deg": err_stats.result(),

@@ -1,0 +1,95 @@
+"""The base's and the arm's share of the angular momentum (Eq. 10-12), from a bag's states.
+
+Reactionless control is judged on how the angular momentum about the system CoM is shared:
+``L = H_w w0 + H_wphi thetadot`` (Eq. 10): the base's part ``H_w w0`` must stay near zero while
+the arm's part ``H_wphi thetadot`` carries the momentum. The bag records only the total, so the
+split is computed here from the recorded states (base pose and twist, joint states) and the
+robot's parameters in run_info, with planar kinematics in numpy (no Pinocchio in analysis).
+The payload counts from ``held_from`` on (attached: always; capture: after the merge).
+For 2-D vectors, (c - g) x (w z x (c - p)) = w (c - g) . (c - p), which is what is summed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from spacebot_ros.analysis.runmeta import SHARED_SECTION, section
+
+
+def _u(phi: np.ndarray) -> np.ndarray:
+    return np.stack((np.cos(phi), np.sin(phi)), axis=-1)
+
+
+def angular_split(
+    info: dict[str, Any] | None,
+    t: np.ndarray,
+    base: np.ndarray,
+    omega0: np.ndarray,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(H_w w0, H_wphi thetadot) in kg m^2/s at each sample, or None without robot parameters.
+
+    ``base``: k x 3 (x0, y0, alpha [rad]); ``omega0``: k [rad/s]; ``theta``, ``theta_dot``:
+    k x n [rad, rad/s].
+    """
+    shared, plant = section(info, SHARED_SECTION), section(info, "plant")
+    try:
+        m = [float(shared["robot.base.mass"])] + [float(x) for x in shared["robot.links.mass"]]
+        inertia = [float(shared["robot.base.inertia"])] + [
+            float(x) for x in shared["robot.links.inertia"]
+        ]
+        a = [float(x) for x in shared["robot.links.a"]]
+        b = [float(x) for x in shared["robot.links.b"]]
+        b0 = float(shared["robot.base.joint1_offset"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    n = len(a)
+    if theta.shape[1] != n:
+        return None
+    k = len(t)
+    mode = plant.get("payload.mode", "none")
+    held = np.zeros(k, bool)
+    if mode == "attached":
+        held[:] = True
+    elif mode == "capture":
+        held = t > float(plant.get("payload.capture_time", np.inf)) - 1e-12
+    r0 = base[:, :2]
+    alpha = base[:, 2]
+    phi = alpha[:, None] + np.cumsum(theta, axis=1)  # k x n absolute link angles
+    joints = [r0 + b0 * _u(alpha)]  # p_1 .. p_n, then the tip
+    coms = [r0]
+    for i in range(n):
+        ui = _u(phi[:, i])
+        coms.append(joints[i] + a[i] * ui)
+        joints.append(joints[i] + (a[i] + b[i]) * ui)
+    masses = [np.full(k, mi) for mi in m]
+    inertias = [np.full(k, ii) for ii in inertia]
+    if mode in ("attached", "capture"):
+        un = _u(phi[:, -1])
+        perp = _u(phi[:, -1] + np.pi / 2)
+        coms.append(
+            joints[n]
+            + float(plant.get("payload.offset", 0.0)) * un
+            + float(plant.get("payload.lateral_offset", 0.0)) * perp
+        )
+        masses.append(np.where(held, float(plant.get("payload.mass", 0.0)), 0.0))
+        inertias.append(np.where(held, float(plant.get("payload.inertia", 0.0)), 0.0))
+    c = np.stack(coms, axis=1)  # k x bodies x 2
+    mass = np.stack(masses, axis=1)  # k x bodies
+    izz = np.stack(inertias, axis=1)
+    g = (mass[:, :, None] * c).sum(axis=1) / mass.sum(axis=1)[:, None]
+    rel = c - g[:, None, :]
+
+    def about(p: np.ndarray, bodies: slice) -> np.ndarray:
+        """Sum over ``bodies`` of m (c - g).(c - p) + I: the momentum per unit rate about p."""
+        lever = (rel[:, bodies] * (c[:, bodies] - p[:, None, :])).sum(axis=2)
+        return (mass[:, bodies] * lever + izz[:, bodies]).sum(axis=1)
+
+    l_base = about(r0, slice(0, None)) * omega0
+    l_arm = np.zeros(k)
+    for j in range(n):  # joint j+1 at joints[j] turns links j+1..n (and the payload)
+        l_arm += about(joints[j], slice(j + 1, None)) * theta_dot[:, j]
+    return l_base, l_arm
