@@ -443,7 +443,8 @@ class _RunReader:
             m = self._deser(raw, MOMENTUM_TYPE)
             st = m.header.stamp
             ks.store(
-                (st.sec * 1_000_000_000 + st.nanosec) / 1e9, (m.p_x, m.p_y, m.l_com, m.l_origin)
+                (st.sec * 1_000_000_000 + st.nanosec) / 1e9,
+                (m.p_x, m.p_y, m.l_com, m.l_origin, m.com_x, m.com_y),
             )
 
     def on_identifier(self, t_log: int, raw: bytes) -> None:
@@ -505,7 +506,7 @@ class _RunReader:
         mom = self._find_typed(MOMENTUM_TYPE, DEFAULT_MOMENTUM_TOPIC)
         if mom is not None:
             self.handlers[mom] = self.on_momentum
-            self.series("momentum", 4, mom)
+            self.series("momentum", 6, mom)  # P (x, y), L about CoM / origin, CoM (x, y)
         ident = self._find_typed(IDENTIFIER_TYPE, DEFAULT_IDENTIFIER_TOPIC)
         self.identifier_topic = ident
         self.identifier_meta: dict[str, Any] = {}

@@ -23,7 +23,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from spacebot_ros.analysis.bagread import IDENTIFIER_KINDS, RunData, identifier_kind  # noqa: E402
-from spacebot_ros.analysis.momentum_split import angular_split  # noqa: E402
+from spacebot_ros.analysis.momentum_split import (  # noqa: E402
+    angular_split,
+    rebase_before_capture,
+)
 
 COLORS = (
     "tab:blue",
@@ -84,15 +87,18 @@ def _robust_ylim(ax, panel: Panel) -> str | None:
     lo, hi = np.percentile(y, [0.5, 99.5])
     span = max(hi - lo, 1e-12)
     lo, hi = lo - 0.15 * span, hi + 0.15 * span
+    far = []
     for lim in panel.limits:  # show the limit lines when they are within reach of the data
         if lim <= 3 * max(abs(lo), abs(hi)):
             lo, hi = min(lo, -1.05 * lim), max(hi, 1.05 * lim)
+        else:
+            far.append(f"limit ±{lim:g} off scale")
     ax.set_ylim(lo, hi)
     off = y[(y < lo) | (y > hi)]
     if off.size:
         worst = off[np.argmax(np.abs(off))]
-        return f"{off.size} samples off scale (peak {worst:.3g})"
-    return None
+        far.insert(0, f"{off.size} samples off scale (peak {worst:.3g})")
+    return "; ".join(far) or None
 
 
 def _caption(have: Sequence[RunData], shade: bool) -> str:
@@ -240,6 +246,9 @@ def fig6_momentum(runs: Sequence[RunData]) -> FigureResult:
     for run in have:
         c = _color(runs, run)
         t, x = run.series["momentum"]
+        x, rebased = rebase_before_capture(run.info, t, x)
+        if rebased:
+            notes.append(f"fig6_momentum, {run.label}: {rebased}")
         parts = base_and_arm(run)
         if parts is None:
             notes.append(f"{run.path}: no base/arm split (robot parameters or states missing)")

@@ -93,3 +93,36 @@ def angular_split(
     for j in range(n):  # joint j+1 at joints[j] turns links j+1..n (and the payload)
         l_arm += about(joints[j], slice(j + 1, None)) * theta_dot[:, j]
     return l_base, l_arm
+
+
+def rebase_before_capture(
+    info: dict[str, Any] | None, t: np.ndarray, x: np.ndarray
+) -> tuple[np.ndarray, str | None]:
+    """The momentum series with L about the CoM before the capture recomputed, and a note.
+
+    Live, the plant can place the free object only at the grasp point (where it is known to be
+    once grasped), so L about the CoM moves with that point before the capture. An object at
+    rest was all along where it is grasped: with the CoM r_g(t_c+) of the first merged sample,
+    L_cm(t) = L_origin(t) - r_g(t) x P, and r_g(t) x P = r_g(t_c+) x P (the CoM of a free
+    system moves along P). ``x`` columns: P_x, P_y, L_cm, L_origin, com_x, com_y.
+    """
+    plant = section(info, "plant")
+    if plant.get("payload.mode") != "capture" or x.shape[1] < 6:
+        return x, None
+    t_c = float(plant.get("payload.capture_time", np.inf))
+    after = np.nonzero(t > t_c + 1e-12)[0]
+    if not len(after):
+        return x, None
+    if np.any(np.asarray(plant.get("payload.velocity", [0.0, 0.0]), float) != 0.0):
+        return x, (
+            "L before the capture as the plant published it (object at the grasp point): a "
+            "moving object's path is not rebuilt"
+        )
+    gx, gy = x[after[0], 4], x[after[0], 5]
+    before = t <= t_c + 1e-12
+    out = x.copy()
+    out[before, 2] = x[before, 3] - (gx * x[before, 1] - gy * x[before, 0])
+    return out, (
+        f"L about the CoM before the capture at {t_c:g} s recomputed with the object (at rest) "
+        "where it is grasped; the plant publishes it at the moving grasp point"
+    )
