@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "bags",
-        nargs="+",
+        nargs="*",
         metavar="BAG",
         help="run directory (metadata.yaml + .mcap), its .mcap, or a directory of run directories",
     )
@@ -66,9 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="*",
         metavar="SCHEME",
         default=None,
-        help="add the paper's values as columns: S1..S4 or rbf, elm, robust_elm, "
-        "pso_elm; with no SCHEME, those of the runs' controllers (all four if "
-        "none matches)",
+        help="add the paper's values as columns: s1_rbf, s2_elm, s3_robust_elm, "
+        "s4_pso_elm (controller.scheme, or a config/schemes preset name), or S1..S4; "
+        "with no SCHEME, those of the runs' controllers (all four if none matches)",
     )
     p.add_argument(
         "--out",
@@ -99,19 +99,38 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def expand_bags(paths: Sequence[str]) -> list[Path]:
-    """Each argument as given, except a plain directory of run directories becomes its runs."""
+def _is_run(d: Path) -> bool:
+    return (d / "metadata.yaml").is_file() or any(d.glob("*.mcap"))
+
+
+def expand_bags(paths: Sequence[str], found: list[str] | None = None) -> list[Path]:
+    """Each argument as given, except a directory that is not a run becomes the runs under it.
+
+    The search recurses (``bags/`` finds ``bags/plan-compare/*`` too) and does not look inside
+    a run directory; ``found`` receives one line per searched directory saying what it held.
+    """
     out: list[Path] = []
     for text in paths:
         p = Path(text)
-        if p.is_dir() and not (p / "metadata.yaml").exists() and not any(p.glob("*.mcap")):
-            runs = sorted(
-                d
-                for d in p.iterdir()
-                if d.is_dir() and ((d / "metadata.yaml").is_file() or any(d.glob("*.mcap")))
-            )
+        if p.is_dir() and not _is_run(p):
+            runs = []
+            for root, dirs, _files in os.walk(p):
+                dirs.sort()
+                here = Path(root)
+                if here != p and _is_run(here):
+                    runs.append(here)
+                    dirs[:] = []  # a run's own subdirectories are not runs
             if runs:
                 out.extend(runs)
+                if found is not None:
+                    by_dir: dict[Path, int] = {}
+                    for r in runs:
+                        by_dir[r.parent] = by_dir.get(r.parent, 0) + 1
+                    found.append(
+                        f"{p}: {len(runs)} run(s) found ("
+                        + ", ".join(f"{n} in {d}/" for d, n in by_dir.items())
+                        + ")"
+                    )
                 continue
         out.append(p)
     return out
@@ -156,8 +175,9 @@ def paper_columns(choice: list[str] | None, runs: Sequence[RunData]) -> list[str
             key = scheme_key(name)
             if key is None:
                 raise ValueError(
-                    f"--paper {name!r}: not one of S1..S4, "
+                    f"--paper {name!r}: not a scheme of the paper; allowed: S1..S4, "
                     + ", ".join(s.controller for s in SCHEMES.values())
+                    + " (or a preset name such as s4_pso_elm_1khz)"
                 )
             keys.append(key)
         return list(dict.fromkeys(keys))
@@ -165,15 +185,44 @@ def paper_columns(choice: list[str] | None, runs: Sequence[RunData]) -> list[str
     return sorted(set(keys)) or list(SCHEMES)
 
 
+def _quiet_stdout() -> None:
+    """The reader of our stdout went away (``| head``): drop further output, keep working."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a file (captured): nothing to redirect
+        pass
+    finally:
+        os.close(devnull)
+
+
+def say(text: str = "") -> None:
+    """print() that survives a closed pipe: the output files are still written."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        _quiet_stdout()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Analyse the bags named in ``argv``; 0 on success, 2 when any input is bad."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     err = sys.stderr
+    if args.paper:  # `--paper s4_pso_elm BAG`: the bag is not a scheme name
+        bags_given = [p for p in args.paper if scheme_key(p) is None and Path(p).exists()]
+        args.paper = [p for p in args.paper if p not in bags_given]
+        args.bags = bags_given + list(args.bags)
+    if not args.bags:
+        parser.print_usage(err)
+        print(f"{PROG}: error: no BAG given", file=err)
+        return EXIT_BAD_INPUT
     window = tuple(args.window) if args.window is not None else None
     if window is not None and not window[0] < window[1]:
         print(f"{PROG}: --window {window[0]:g} {window[1]:g}: LO must be below HI", file=err)
         return EXIT_BAD_INPUT
-    bags = expand_bags(args.bags)
+    found: list[str] = []
+    bags = expand_bags(args.bags, found)
     if len(args.label) > len(bags):
         print(f"{PROG}: {len(args.label)} --label given for {len(bags)} bags", file=err)
         return EXIT_BAD_INPUT
@@ -200,24 +249,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: {exc}", file=err)
         return EXIT_BAD_INPUT
 
+    for line in found:
+        say(line)
     windows = {r.window_text() for r in runs}
-    print(
+    say(
         f"runs ({len(runs)}), metrics window "
         + (next(iter(windows)) if len(windows) == 1 else "per run (see each run's window)")
         + (" (--window)" if window is not None else "")
         + ":"
     )
     for i, run in enumerate(runs, 1):
-        print("\n".join(describe_run(i, run)))
+        say("\n".join(describe_run(i, run)))
         for note in run.notes:
-            print(f"    note      : {note}")
+            say(f"    note      : {note}")
         if args.show_config:
             for name, text in ((run.info or {}).get("parameter_files") or {}).items():
-                print(f"    --- {name} ---")
-                print("\n".join(f"    {line}" for line in str(text).splitlines()))
+                say(f"    --- {name} ---")
+                say("\n".join(f"    {line}" for line in str(text).splitlines()))
     tables = build_tables(runs, paper)
-    print()
-    print(tables_markdown(tables))
+    say()
+    say(tables_markdown(tables))
 
     out = Path(args.out) if args.out else default_out_dir([r.path for r in runs])
     try:
@@ -240,8 +291,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return EXIT_BAD_INPUT
     for note in fig_notes:
-        print(f"note: {note}")
-    print(
+        say(f"note: {note}")
+    say(
         f"wrote {out}/: tables.md, tables.csv, summary.json"
         + (", " + ", ".join(f"{n}.png" for n in figures) if figures else "")
     )

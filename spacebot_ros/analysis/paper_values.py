@@ -18,7 +18,7 @@ class PaperScheme:
     """One of the paper's four control schemes and its published results."""
 
     key: str  # S1..S4
-    controller: str  # our controller.scheme value for the same scheme
+    controller: str  # our controller.scheme value for the same scheme (config/schemes/)
     title: str  # the paper's column heading
     short: str  # a narrow column heading
     mean_error_deg: tuple[float, float, float, float]  # Table 3, joints 1-4
@@ -32,7 +32,7 @@ SCHEMES: dict[str, PaperScheme] = {
     for s in (
         PaperScheme(
             "S1",
-            "rbf",
+            "s1_rbf",
             "Adaptive control via RBF",
             "RBF",
             (0.268, 0.432, 0.124, -0.091),
@@ -42,7 +42,7 @@ SCHEMES: dict[str, PaperScheme] = {
         ),
         PaperScheme(
             "S2",
-            "elm",
+            "s2_elm",
             "Adaptive control via ELM",
             "ELM",
             (-0.195, 0.386, 0.175, -0.781),
@@ -52,7 +52,7 @@ SCHEMES: dict[str, PaperScheme] = {
         ),
         PaperScheme(
             "S3",
-            "robust_elm",
+            "s3_robust_elm",
             "Robust adaptive control via ELM",
             "robust ELM",
             (0.121, 0.258, 0.117, 0.069),
@@ -62,7 +62,7 @@ SCHEMES: dict[str, PaperScheme] = {
         ),
         PaperScheme(
             "S4",
-            "pso_elm",
+            "s4_pso_elm",
             "Proposed control (PSO-ELM)",
             "proposed",
             (0.117, 0.252, 0.112, 0.059),
@@ -75,20 +75,33 @@ SCHEMES: dict[str, PaperScheme] = {
 
 _ALIASES: dict[str, str] = {
     **{k.lower(): k for k in SCHEMES},
-    **{s.controller: s.key for s in SCHEMES.values()},
+    **{s.controller: s.key for s in SCHEMES.values()},  # s1_rbf .. s4_pso_elm
+    **{s.controller.split("_", 1)[1]: s.key for s in SCHEMES.values()},  # rbf .. pso_elm
     "rbf_adaptive": "S1",
     "elm_robust": "S3",
     "proposed": "S4",
     "pso-elm": "S4",
     "psoelm": "S4",
 }
+PRESET_SUFFIXES = ("_1khz", "_paper")  # config/schemes/<scheme>_<variant>.yaml, run.name too
 
 
 def scheme_key(name: str | None) -> str | None:
-    """S1..S4 for a scheme name ('S4', 'pso_elm', 'proposed', ...); None if not the paper's."""
+    """S1..S4 for a scheme name; None if not the paper's.
+
+    Takes the project's controller.scheme values (``s4_pso_elm``), its preset names
+    (``s4_pso_elm_1khz``, ``s4_pso_elm_paper``, as config/schemes/ names them), the paper's
+    keys (``S4``) and short names (``pso_elm``, ``proposed``).
+    """
     if not name:
         return None
-    return _ALIASES.get(str(name).strip().lower())
+    text = str(name).strip().lower()
+    if text.endswith(".yaml"):
+        text = text.rsplit("/", 1)[-1][: -len(".yaml")]
+    for suffix in PRESET_SUFFIXES:
+        if text.endswith(suffix) and text[: -len(suffix)] in _ALIASES:
+            text = text[: -len(suffix)]
+    return _ALIASES.get(text)
 
 
 def paper_table_values(key: str) -> dict[str, list[float]]:

@@ -8,9 +8,11 @@ parameter files as given: Table 1/2, payload attached) and ``capture`` (the same
 ``config/scenario_capture.yaml``: the payload merged at its capture time).
 
 Every case runs in the in-process simulator with the computed-torque stand-in controller of
-``core.tracking`` (the paper's controllers are the next issue), writes a bag (with the planner's
-IdentifierState per step for Fig. 7 unless the simulator records it already) and enters one row
-of the table, printed and written as JSON. Cases run in a process pool of at most 2.
+``control.tracking`` (the paper's controllers are the next issue) and enters one row of the
+table, printed (signed mean omega0 beside the paper's signed Table 5, mean |omega0|, RMS beside
+its Table 6) and written as JSON. Bags are opt-in (``--bags`` or ``--bag-root``: 37 MB per 40 s
+case plus the planner's IdentifierState per step for Fig. 7), and their total size is printed.
+Cases run in a process pool of at most 2.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from spacebot_ros.paths import config_dir
 PROG = "spacebot plan-compare"
 MAX_JOBS = 2
 CAPTURE_FILE = "scenario_capture.yaml"
+DEFAULT_BAG_ROOT = "bags/plan-compare"
 SCENARIOS = ("paper", "capture")
 
 # Tables 5 and 6 of the paper (5-40 s), deg/s: mean and "mean square" of omega0 per scheme.
@@ -318,32 +321,33 @@ def format_table(rows: list[dict[str, Any]], scenarios: Sequence[str]) -> str:
     head2 = f"{'':44s}"
     for s in scenarios:
         win = next((by[(s, n)]["window_s"] for n in names if (s, n) in by), [math.nan] * 2)
-        head1 += f" | {s + f' ({win[0]:g}-{win[1]:g} s)':^32s}"
-        head2 += f" | {'mean|w0|':>9s} {'rms w0':>9s} {'drift':>11s}"
+        head1 += f" | {s + f' ({win[0]:g}-{win[1]:g} s)':^42s}"
+        head2 += f" | {'mean w0':>9s} {'mean|w0|':>9s} {'rms w0':>9s} {'drift':>11s}"
     lines = [head1, head2 + "", "-" * len(head2)]
     for n in names:
         line = f"{CASE_BY_NAME[n].label:44s}"
         for s in scenarios:
             r = by.get((s, n))
             if r is None:
-                line += f" | {'':32s}"
+                line += f" | {'':42s}"
             else:
                 line += (
-                    f" | {_f(r['omega0_mean_abs_deg_s'])} {_f(r['omega0_rms_deg_s'])}"
+                    f" | {_f(r['omega0_mean_deg_s'])} {_f(r['omega0_mean_abs_deg_s'])}"
+                    f" {_f(r['omega0_rms_deg_s'])}"
                     f" {_f(r['alpha_drift_deg'], 10, 3)}°"
                 )
         lines.append(line)
     lines.append("-" * len(head2))
     lines.append(
-        "units: deg/s for omega0 (mean |.| and root-mean-square), deg for the base "
-        "attitude drift alpha(end) - alpha(0)"
+        "units: deg/s for omega0 (signed mean as the paper's Table 5, mean |.|, and "
+        "root-mean-square as its Table 6), deg for the base attitude drift alpha(end) - alpha(0)"
     )
     lines.append(
-        "paper Table 5 mean omega0 (deg/s): "
+        "paper Table 5 signed mean omega0 (deg/s), compare with 'mean w0': "
         + ", ".join(f"{k} {v:+.3f}" for k, v in PAPER_TABLE5_MEAN.items())
     )
     lines.append(
-        "paper Table 6 mean-square omega0 (deg/s): "
+        "paper Table 6 mean-square omega0 (deg/s, an RMS), compare with 'rms w0': "
         + ", ".join(f"{k} {v:.3f}" for k, v in PAPER_TABLE6_MS.items())
     )
     return "\n".join(lines)
@@ -502,14 +506,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--cases", metavar="NAME,...", help="comma-separated subset of: " + ", ".join(CASE_BY_NAME)
     )
     parser.add_argument(
-        "--bag-root", default="bags/plan-compare", help="where the run directories are created"
+        "--bags",
+        action="store_true",
+        help="write a bag per case under --bag-root (tens of MB per 40 s case, ~0.9 GB for "
+        "every case on both scenarios; the size written is printed); default: no bags",
     )
-    parser.add_argument("--no-bag", action="store_true", help="record nothing")
+    parser.add_argument(
+        "--bag-root",
+        default=None,
+        help=f"where the run directories are created (implies --bags; default {DEFAULT_BAG_ROOT})",
+    )
+    parser.add_argument(
+        "--no-bag", action="store_true", help="record nothing (the default; kept for scripts)"
+    )
     parser.add_argument(
         "--json",
         metavar="FILE",
         default=None,
-        help="table as JSON (default: <bag-root>/plan_compare.json)",
+        help="table as JSON (default: <bag-root>/plan_compare.json with --bags, else none)",
     )
     parser.add_argument(
         "--jobs", "-j", type=int, default=MAX_JOBS, help=f"parallel runs (at most {MAX_JOBS})"
@@ -578,7 +592,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         extra["identifier.lambda"] = args.lam
     if args.k_omega is not None:
         extra["k_omega"] = args.k_omega
-    bag_root = None if args.no_bag else args.bag_root
+    want_bags = args.bags or args.bag_root is not None
+    if want_bags and args.no_bag:
+        print(f"{PROG}: --bags/--bag-root and --no-bag contradict each other", file=sys.stderr)
+        return 2
+    bag_root = (args.bag_root or DEFAULT_BAG_ROOT) if want_bags else None
     jobs: list[dict[str, Any]] = []
     try:
         for scenario in scenarios:
@@ -610,10 +628,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_table(rows, scenarios))
     print()
     print(format_details(rows))
+    if bag_root is not None:
+        print("\n" + bags_written(rows))
     out = (
         Path(args.json)
         if args.json
-        else (Path(args.bag_root) / "plan_compare.json" if bag_root else None)
+        else (Path(bag_root) / "plan_compare.json" if bag_root else None)
     )
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -636,6 +656,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         print(f"\ntable written to {out}")
     return 0
+
+
+def bags_written(rows: list[dict[str, Any]]) -> str:
+    """One line: how many bags the cases wrote, their total size and where."""
+    paths = [Path(r["bag"]) for r in rows if r.get("bag")]
+    size = sum(f.stat().st_size for p in paths for f in p.rglob("*") if f.is_file())
+    where = sorted({str(p.parent) for p in paths})
+    return f"bags: {len(paths)} written, {size / 1e6:.1f} MB in {', '.join(where) or '-'}"
 
 
 def run_all(jobs: list[dict[str, Any]], n_jobs: int, quiet: bool = False) -> list[dict[str, Any]]:
