@@ -35,6 +35,24 @@ def typestore():
     return store
 
 
+ROBOT = {  # Table 1, as params/schema.py's defaults
+    "robot.base.mass": 500.0,
+    "robot.base.inertia": 500.0,
+    "robot.base.joint1_offset": 0.4,
+    "robot.links.mass": [10.0] * 4,
+    "robot.links.inertia": [0.5] * 4,
+    "robot.links.a": [0.25] * 4,
+    "robot.links.b": [0.25] * 4,
+}
+
+
+def with_run(info: dict[str, Any], section: str = "/**", **values: Any) -> dict[str, Any]:
+    """``info`` with parameter keys set in one section (dots as in the schema: ``run__dt``)."""
+    sec = info["parameters"].setdefault(section, {})
+    sec.update({k.replace("__", "."): v for k, v in values.items()})
+    return info
+
+
 def run_info(
     name: str = "synthetic",
     scheme: str = "pso_elm",
@@ -59,7 +77,7 @@ def run_info(
         "seeds": {"disturbance": 7, "noise": 8},
         "parameter_files": {"config/synthetic.yaml": f"# {name}\n/**: {{}}\n"},
         "parameters": {
-            "/**": {"run.name": name, "run.dt": 0.001},
+            "/**": {"run.name": name, "run.dt": 0.001, **ROBOT},
             "planner": planner,
             "controller": {"scheme": scheme, "seed": 3},
         },

@@ -116,10 +116,10 @@ def test_figures_plot_the_known_signals(known_bag):
     )
     assert np.max(np.abs(y + np.sin(t))) < 1e-12  # q̇_d of joint 4, re-ordered by name
     assert "sw_rls" in fig7.axes[0].lines[0].get_label()
-    ax_p, ax_l = figures.fig6_momentum([run]).figure.axes
-    assert np.allclose(ax_p.lines[0].get_ydata(), 10.0, atol=1e-12)
+    _, ax_l, ax_p = figures.fig6_momentum([run]).figure.axes  # split, ΔL, ΔP
+    assert np.allclose(ax_p.lines[0].get_ydata(), 0.0, atol=1e-12)  # P_x = 10 throughout
     t = np.asarray(ax_l.lines[1].get_xdata())
-    assert np.max(np.abs(np.asarray(ax_l.lines[1].get_ydata()) - (7 - t))) < 1e-12
+    assert np.max(np.abs(np.asarray(ax_l.lines[1].get_ydata()) + t)) < 1e-12  # L_o = 7 - t
     (line,) = figures.base_attitude([run]).figure.axes[0].lines  # α unwrapped past 180°
     t, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
     assert np.max(np.abs(y - np.degrees(0.4 * t))) < 1e-9
