@@ -84,7 +84,8 @@ class PlantNode(GraphNode):
         self.k = 0  # the state published last (the one waiting for its torque)
         self.started = False
         self.done = False
-        self.mom0 = self.plant.momentum()
+        self.mom0 = self.plant.momentum()  # robot + object (the object at the grasp point)
+        self.robot0 = self.plant.robot_momentum()
         self.mismatched = 0  # lockstep: torques not answering the current state (ignored)
         n = self.steps
         self.pub_time = np.full(n, np.nan)  # wall time state k was published
@@ -397,6 +398,9 @@ class PlantNode(GraphNode):
         st = self.plant.state
         mom1 = self.plant.momentum()
         m0 = self.mom0
+        at0 = self.plant.object_position(0.0)
+        if at0 is not None:  # captured: the object's start is known now (as the simulator does)
+            m0 = self.plant.total_momentum(self.robot0, at0)
         wall = (self.t_end if math.isfinite(self.t_end) else time.perf_counter()) - self.t_start
         sim = self.k * self.plant.dt
         return {
