@@ -110,6 +110,7 @@ def write_bag(
     ref_delay_ns: int = 0,
     reversed_ref_names: bool = False,
     full_info: bool = True,
+    custom: dict[str, str] | None = None,
 ) -> Path:
     """Write ``sig`` as a spacebot run directory at ``path`` and return it.
 
@@ -137,6 +138,8 @@ def write_bag(
         bag.set_run_info(run_summary_json(text))
         if full_info:
             bag.write(TOPICS["run_info"].name, 0, encode.string(text))
+    for key, text in (custom or {}).items():  # metadata.yaml custom_data, as a recorder sets
+        bag.set_custom(key, text)
     ref_names = list(reversed(sig.names)) if reversed_ref_names else sig.names
     zeros = np.zeros(n)
     for k in range(k_steps):

@@ -93,6 +93,21 @@ def test_a_cut_short_run_is_marked_in_the_output_and_the_metadata(tmp_path, caps
     assert not read_run(full).cut_short and read_run(full).extent_text() == "ran the full 0.4 s"
 
 
+def test_steps_the_recorder_missed_are_named_in_the_notes(tmp_path):
+    from spacebot_ros.bag.coverage import MISSING_KEY
+
+    missing = {"/spacebot/base_pose": {"missing": 15, "ranges": [[120, 134]], "range_count": 1}}
+    info = with_run(run_info("lossy"), run__duration=0.3)
+    bag = write_bag(
+        tmp_path / "lossy", signals(300), info, custom={MISSING_KEY: json.dumps(missing)}
+    )
+    notes = read_run(bag).notes
+    assert (
+        "recorder: /spacebot/base_pose: 15 of 300 steps missing in 1 range(s) (steps 120-134)"
+        in notes
+    )
+
+
 # --- items 10/11: Fig. 6 shows base and arm, and the drift of the total -------------------
 @pytest.mark.parametrize("mode", ["attached", "capture"])
 def test_fig6_base_and_arm_momentum_add_up_to_the_recorded_total(default_params, tmp_path, mode):

@@ -36,6 +36,7 @@ from spacebot_ros.analysis.runmeta import (  # noqa: F401 - re-exported for call
     topic_names,
 )
 from spacebot_ros.analysis.series import KeptSeries
+from spacebot_ros.bag.coverage import MISSING_KEY, describe_missing
 from spacebot_ros.bag.topics import RUN_INFO_KEY, TOPICS
 from spacebot_ros.metrics import WindowStats
 
@@ -183,6 +184,21 @@ def _explain(err: BaseException, bag: Path | None = None) -> str:
     if "no type definitions" in low:
         return "the bag stores no message definitions, so its messages cannot be decoded"
     return f"{text} [{type(err).__name__}]"
+
+
+def _missing_steps(reader: AnyReader) -> dict[str, dict[str, Any]]:
+    """metadata.yaml's ``spacebot.missing``: per topic, the steps the recorder never got."""
+    for sub in reader.readers:
+        custom = (
+            getattr(getattr(getattr(sub, "storage", None), "metadata", None), "custom", None) or {}
+        )
+        if MISSING_KEY in custom:
+            try:
+                report = json.loads(custom[MISSING_KEY])
+            except ValueError:
+                return {}
+            return report if isinstance(report, dict) else {}
+    return {}
 
 
 def read_run_info(reader: AnyReader) -> tuple[dict[str, Any] | None, str]:
@@ -582,6 +598,7 @@ def read_run(
                 (lo, hi), window_source = PAPER_WINDOW_S, "paper default"
             if not lo <= hi:
                 raise BagContentError(f"empty metrics window {lo:g}-{hi:g} s")
+            missing = _missing_steps(reader)
             rr = _RunReader(reader, topic_names(info), (lo, hi), max_points)
             duration = reader.duration / 1e9 if reader.message_count else 0.0
             rr.run()
@@ -614,6 +631,9 @@ def read_run(
                 else ("none of" if ran <= lo else "all of") + f" the {lo:g}–{hi:g} s window"
             )
         )
+    if missing:  # the recorder's own account of lost per-step messages (bag/coverage.py)
+        steps = int(round(plan.duration_s / step)) if plan.duration_s and step else 0
+        notes += [f"recorder: {line}" for line in describe_missing(missing, steps)]
     if rr.has_ref and rr.matched == 0:
         notes.append("no joint_states/reference pair shares a header stamp: no tracking error")
     elif rr.unmatched:
