@@ -96,7 +96,13 @@ def test_a_cut_short_run_is_marked_in_the_output_and_the_metadata(tmp_path, caps
 def test_steps_the_recorder_missed_are_named_in_the_notes(tmp_path):
     from spacebot_ros.bag.coverage import MISSING_KEY
 
-    missing = {"/spacebot/base_pose": {"missing": 15, "ranges": [[120, 134]], "range_count": 1}}
+    missing = {  # as nodes/recorder.py writes it
+        "steps": 300,
+        "topics": {
+            "/spacebot/base_pose": {"missing": 15, "ranges": [[120, 134]], "range_count": 1},
+            "/spacebot/joint_states": {"missing": 0, "ranges": []},
+        },
+    }
     info = with_run(run_info("lossy"), run__duration=0.3)
     bag = write_bag(
         tmp_path / "lossy", signals(300), info, custom={MISSING_KEY: json.dumps(missing)}

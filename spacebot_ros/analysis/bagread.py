@@ -187,7 +187,7 @@ def _explain(err: BaseException, bag: Path | None = None) -> str:
 
 
 def _missing_steps(reader: AnyReader) -> dict[str, dict[str, Any]]:
-    """metadata.yaml's ``spacebot.missing``: per topic, the steps the recorder never got."""
+    """metadata.yaml's ``spacebot.missing``: {"steps": N, "topics": {topic: missing}}."""
     for sub in reader.readers:
         custom = (
             getattr(getattr(getattr(sub, "storage", None), "metadata", None), "custom", None) or {}
@@ -631,9 +631,11 @@ def read_run(
                 else ("none of" if ran <= lo else "all of") + f" the {lo:g}–{hi:g} s window"
             )
         )
-    if missing:  # the recorder's own account of lost per-step messages (bag/coverage.py)
-        steps = int(round(plan.duration_s / step)) if plan.duration_s and step else 0
-        notes += [f"recorder: {line}" for line in describe_missing(missing, steps)]
+    topics = missing.get("topics") if isinstance(missing.get("topics"), dict) else None
+    if topics:  # the recorder's own account of lost per-step messages (nodes/recorder.py)
+        steps = int(missing.get("steps") or 0)
+        good = {t: m for t, m in topics.items() if isinstance(m, dict)}
+        notes += [f"recorder: {line}" for line in describe_missing(good, steps)]
     if rr.has_ref and rr.matched == 0:
         notes.append("no joint_states/reference pair shares a header stamp: no tracking error")
     elif rr.unmatched:
