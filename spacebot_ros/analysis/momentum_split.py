@@ -112,7 +112,11 @@ def rebase_before_capture(
     t_c = float(plant.get("payload.capture_time", np.inf))
     after = np.nonzero(t > t_c + 1e-12)[0]
     if not len(after):
-        return x, None
+        return x, (
+            f"the run ended before the capture at {t_c:g} s: L about the CoM is as the plant "
+            "published it, with the object at the moving grasp point (where the object is, "
+            "is known only once it is grasped), so it drifts; P and L about the origin are exact"
+        )
     if np.any(np.asarray(plant.get("payload.velocity", [0.0, 0.0]), float) != 0.0):
         return x, (
             "L before the capture as the plant published it (object at the grasp point): a "
