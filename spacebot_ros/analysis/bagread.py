@@ -186,19 +186,25 @@ def _explain(err: BaseException, bag: Path | None = None) -> str:
     return f"{text} [{type(err).__name__}]"
 
 
-def _missing_steps(reader: AnyReader) -> dict[str, dict[str, Any]]:
-    """metadata.yaml's ``spacebot.missing``: {"steps": N, "topics": {topic: missing}}."""
+def _custom_json(reader: AnyReader, key: str) -> dict[str, Any] | None:
+    """A JSON object stored in metadata.yaml's custom_data under ``key`` (None if absent)."""
     for sub in reader.readers:
         custom = (
             getattr(getattr(getattr(sub, "storage", None), "metadata", None), "custom", None) or {}
         )
-        if MISSING_KEY in custom:
+        if key in custom:
             try:
-                report = json.loads(custom[MISSING_KEY])
+                value = json.loads(custom[key])
             except ValueError:
-                return {}
-            return report if isinstance(report, dict) else {}
-    return {}
+                continue
+            if isinstance(value, dict):
+                return value
+    return None
+
+
+def _missing_steps(reader: AnyReader) -> dict[str, Any]:
+    """metadata.yaml's ``spacebot.missing``: {"steps": N, "topics": {topic: missing}}."""
+    return _custom_json(reader, MISSING_KEY) or {}
 
 
 def read_run_info(reader: AnyReader) -> tuple[dict[str, Any] | None, str]:
@@ -221,18 +227,8 @@ def read_run_info(reader: AnyReader) -> tuple[dict[str, Any] | None, str]:
             continue
         if isinstance(info, dict):
             return info, "topic"
-    for sub in reader.readers:
-        custom = (
-            getattr(getattr(getattr(sub, "storage", None), "metadata", None), "custom", None) or {}
-        )
-        if RUN_INFO_KEY in custom:
-            try:
-                info = json.loads(custom[RUN_INFO_KEY])
-            except ValueError:
-                continue
-            if isinstance(info, dict):
-                return info, "metadata"
-    return None, "none"
+    info = _custom_json(reader, RUN_INFO_KEY)
+    return (info, "metadata") if info is not None else (None, "none")
 
 
 class _RunReader:

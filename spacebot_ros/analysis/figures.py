@@ -175,8 +175,13 @@ def _per_joint(
     what: str,
     label: Callable[[RunData], str] = lambda r: r.label,
     palette: Sequence[RunData] | None = None,
+    mark: Callable[[Panel, RunData, int, np.ndarray, np.ndarray, str], None] | None = None,
+    robust: bool = False,
 ) -> FigureResult:
-    """One subplot per joint, one line per run, for series ``key`` (channels = joints)."""
+    """One subplot per joint, one line per run, for series ``key`` (channels = joints).
+
+    ``mark(panel, run, j, t, y, colour)`` may add limits and markers for joint j's curve.
+    """
     have = [r for r in runs if key in r.series]
     notes = [f"no {what} in {r.path}" for r in runs if key not in r.series]
     if not have:
@@ -185,11 +190,17 @@ def _per_joint(
     names = next(r.joint_names for r in have if len(r.joint_names) == n)
     panels = []
     for j in range(n):
-        panel = Panel(ylabel.format(i=j + 1, name=names[j] if j < len(names) else j + 1))
+        panel = Panel(
+            ylabel.format(i=j + 1, name=names[j] if j < len(names) else j + 1), robust=robust
+        )
         for run in have:
             t, x = run.series[key]
             if j < x.shape[1]:
-                panel.curves.append(Curve(t, x[:, j], label(run), _color(palette or runs, run)))
+                color = _color(palette or runs, run)
+                panel.curves.append(Curve(t, x[:, j], label(run), color))
+                if mark is not None:
+                    mark(panel, run, j, t, x[:, j], color)
+        panel.limits = sorted(set(panel.limits))
         panels.append(panel)
     return panel_figure(name, title, have, panels, notes, shade)
 
@@ -412,38 +423,29 @@ def torque_limit(run: RunData, j: int) -> float | None:
     return v if np.isfinite(v) and v > 0 else None
 
 
+def _torque_marks(panel: Panel, run: RunData, j: int, t, y, color: str) -> None:
+    """The joint's ±torque_limit lines and an x at every saturated sample."""
+    lim = torque_limit(run, j)
+    if lim is None:
+        return
+    panel.limits.append(lim)
+    sat = np.abs(y) >= lim * (1 - 1e-9)
+    if sat.any():
+        panel.curves.append(Curve(t[sat], y[sat], f"{run.label}: saturated", color, marker="x"))
+
+
 def joint_torques(runs: Sequence[RunData]) -> FigureResult:
     """Commanded joint torques with the controller's limits, saturation marks, robust scale."""
-    name = "joint_torques"
-    key = "torque_nm"
-    have = [r for r in runs if key in r.series]
-    notes = [f"no torques in {r.path}" for r in runs if key not in r.series]
-    if not have:
-        return FigureResult(name, None, notes)
-    n = max(r.series[key][1].shape[1] for r in have)
-    names = next(r.joint_names for r in have if len(r.joint_names) == n)
-    panels = []
-    for j in range(n):
-        name_j = names[j] if j < len(names) else j + 1
-        panel = Panel(f"$\\tau_{j + 1}$ ({name_j}) [N·m]", robust=True)
-        for run in have:
-            t, x = run.series[key]
-            if j >= x.shape[1]:
-                continue
-            c = _color(runs, run)
-            panel.curves.append(Curve(t, x[:, j], run.label, c))
-            lim = torque_limit(run, j)
-            if lim is not None:
-                panel.limits.append(lim)
-                sat = np.abs(x[:, j]) >= lim * (1 - 1e-9)
-                if sat.any():
-                    panel.curves.append(
-                        Curve(t[sat], x[sat, j], f"{run.label}: saturated", c, marker="x")
-                    )
-        panel.limits = sorted(set(panel.limits))
-        panels.append(panel)
-    return panel_figure(
-        name, "Joint torques (dotted red: ±torque_limit; x: saturated)", have, panels, notes, False
+    return _per_joint(
+        runs,
+        "torque_nm",
+        "Joint torques (dotted red: ±torque_limit; x: saturated)",
+        "$\\tau_{i}$ ({name}) [N·m]",
+        "joint_torques",
+        False,
+        "torques",
+        mark=_torque_marks,
+        robust=True,
     )
 
 
