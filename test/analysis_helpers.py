@@ -35,6 +35,24 @@ def typestore():
     return store
 
 
+ROBOT = {  # Table 1, as params/schema.py's defaults
+    "robot.base.mass": 500.0,
+    "robot.base.inertia": 500.0,
+    "robot.base.joint1_offset": 0.4,
+    "robot.links.mass": [10.0] * 4,
+    "robot.links.inertia": [0.5] * 4,
+    "robot.links.a": [0.25] * 4,
+    "robot.links.b": [0.25] * 4,
+}
+
+
+def with_run(info: dict[str, Any], section: str = "/**", **values: Any) -> dict[str, Any]:
+    """``info`` with parameter keys set in one section (dots as in the schema: ``run__dt``)."""
+    sec = info["parameters"].setdefault(section, {})
+    sec.update({k.replace("__", "."): v for k, v in values.items()})
+    return info
+
+
 def run_info(
     name: str = "synthetic",
     scheme: str = "pso_elm",
@@ -59,7 +77,7 @@ def run_info(
         "seeds": {"disturbance": 7, "noise": 8},
         "parameter_files": {"config/synthetic.yaml": f"# {name}\n/**: {{}}\n"},
         "parameters": {
-            "/**": {"run.name": name, "run.dt": 0.001},
+            "/**": {"run.name": name, "run.dt": 0.001, **ROBOT},
             "planner": planner,
             "controller": {"scheme": scheme, "seed": 3},
         },
@@ -92,6 +110,7 @@ def write_bag(
     ref_delay_ns: int = 0,
     reversed_ref_names: bool = False,
     full_info: bool = True,
+    custom: dict[str, str] | None = None,
 ) -> Path:
     """Write ``sig`` as a spacebot run directory at ``path`` and return it.
 
@@ -119,6 +138,8 @@ def write_bag(
         bag.set_run_info(run_summary_json(text))
         if full_info:
             bag.write(TOPICS["run_info"].name, 0, encode.string(text))
+    for key, text in (custom or {}).items():  # metadata.yaml custom_data, as a recorder sets
+        bag.set_custom(key, text)
     ref_names = list(reversed(sig.names)) if reversed_ref_names else sig.names
     zeros = np.zeros(n)
     for k in range(k_steps):

@@ -14,7 +14,6 @@ recorder's receive-time jitter does not move samples across the window edges.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,32 +23,38 @@ from typing import Any
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from spacebot_ros.analysis.bagfiles import (  # noqa: F401 - re-exported for callers
+    REPAIR_COMMAND,
+    AnalysisError,
+    BagContentError,
+    _explain,
+    _missing_steps,
+    read_run_info,
+    resolve_bag,
+)
+from spacebot_ros.analysis.runmeta import (  # noqa: F401 - re-exported for callers
+    IDENTIFIER_KINDS,
+    SHARED_SECTION,
+    RunPlan,
+    default_label,
+    identifier_kind,
+    planner_choice,
+    run_plan,
+    section,
+    topic_names,
+)
 from spacebot_ros.analysis.series import KeptSeries
-from spacebot_ros.bag.topics import RUN_INFO_KEY, TOPICS
+from spacebot_ros.bag.coverage import describe_missing
+from spacebot_ros.bag.topics import TOPICS
 from spacebot_ros.metrics import WindowStats
 
-SHARED_SECTION = "/**"  # the shared section of the parameter files (params.schema.SHARED)
 MOMENTUM_TYPE = "spacebot_msgs/msg/Momentum"
 IDENTIFIER_TYPE = "spacebot_msgs/msg/IdentifierState"
 DEFAULT_MOMENTUM_TOPIC = "/spacebot/momentum"
 DEFAULT_IDENTIFIER_TOPIC = "/spacebot/identifier_state"
-REPAIR_COMMAND = "spacebot bag repair"
 _CHUNK = 4096  # most samples per vectorized metrics update
 _CHUNK_FLOATS = 32_768  # ... and at most this many floats per chunk (its temporaries scale)
 _MAX_PENDING = 10_000  # unmatched stamps kept while pairing joint_states with reference
-
-
-class BagContentError(LookupError):
-    """The bag reads, but is not (or not entirely) a spacebot run; the message says why."""
-
-
-class AnalysisError(Exception):
-    """A bag that cannot be analysed: names the file and says what is wrong with it."""
-
-    def __init__(self, path: str | Path, what: str) -> None:
-        self.path = Path(path)
-        self.what = what
-        super().__init__(f"{self.path}: {what}")
 
 
 @dataclass
@@ -67,8 +72,41 @@ class RunData:
     message_counts: dict[str, int]
     duration_s: float
     notes: list[str] = field(default_factory=list)
+    plan: RunPlan = field(default_factory=lambda: RunPlan(None, None, None, None))
+    window_source: str = "given"  # "run_info", "--window" or "paper default" (no run_info)
+    ran_s: float = 0.0  # simulated time the bag covers: last joint_states stamp + one step
     kept_bytes: int = 0  # memory held by the kept series while reading
     peak_pending: int = 0  # most unpaired samples held at once while pairing e = θ − q_d
+
+    @property
+    def cut_short(self) -> bool:
+        """True when the bag ends before the run's planned duration (Ctrl-C, a killed node)."""
+        d, dt = self.plan.duration_s, self.plan.dt_s or 0.0
+        return d is not None and self.ran_s < d - max(0.5 * dt, 1e-9)
+
+    @property
+    def covered(self) -> tuple[float, float]:
+        """The part of the metrics window the run reached: (lo, min(hi, ran))."""
+        lo, hi = self.window
+        return (lo, min(hi, self.ran_s)) if self.cut_short else (lo, hi)
+
+    def extent_text(self) -> str:
+        """'ran 9.7 of 40 s (cut short)' / 'ran the full 40 s' / 'ran 12.3 s' (no plan)."""
+        d = self.plan.duration_s
+        if d is None:
+            return f"ran {self.ran_s:.4g} s (planned duration not recorded)"
+        if self.cut_short:
+            return f"ran {self.ran_s:.4g} of {d:g} s (CUT SHORT)"
+        return f"ran the full {d:g} s"
+
+    def window_text(self) -> str:
+        """The metrics window as analysed, with what a cut-short run actually covered."""
+        lo, hi = self.window
+        if not self.cut_short or self.ran_s >= hi:
+            return f"{lo:g}–{hi:g} s"
+        if self.ran_s <= lo:
+            return f"{lo:g}–{hi:g} s (no sample: {self.extent_text()})"
+        return f"{lo:g}–{self.ran_s:.4g} s of {lo:g}–{hi:g} s ({self.extent_text()})"
 
     @property
     def planner(self) -> dict[str, Any]:
@@ -88,152 +126,6 @@ SERIES_UNITS: dict[str, str] = {
     "momentum": "kg m/s | kg m^2/s",
     "theta_hat": "(regression units)",
 }
-
-
-def section(info: dict[str, Any] | None, name: str) -> dict[str, Any]:
-    """One parameter section of a run's metadata ({} when the bag carries none)."""
-    if not info:
-        return {}
-    params = info.get("parameters") or {}
-    sec = params.get(name)
-    return sec if isinstance(sec, dict) else {}
-
-
-def resolve_bag(path: str | Path) -> Path:
-    """The rosbag2 directory for a path given on the command line, or AnalysisError.
-
-    Accepts the run directory or the .mcap inside it. A directory holding an .mcap but no
-    metadata.yaml is a recording that was never finalized (the recorder was killed): say so and
-    name the repair command rather than letting the reader fail.
-    """
-    p = Path(path)
-    if not p.exists():
-        raise AnalysisError(p, "no such file or directory")
-    if p.is_file():
-        if p.suffix == ".mcap" and (p.parent / "metadata.yaml").is_file():
-            return p.parent
-        if p.suffix == ".mcap":
-            raise AnalysisError(p.parent, _unfinalized(p.parent))
-        raise AnalysisError(
-            p,
-            "not a rosbag2 run directory (expected a directory holding "
-            "metadata.yaml and an .mcap file)",
-        )
-    if not (p / "metadata.yaml").is_file():
-        if any(p.glob("*.mcap")):
-            raise AnalysisError(p, _unfinalized(p))
-        raise AnalysisError(p, "not a rosbag2 run directory: no metadata.yaml and no .mcap file")
-    return p
-
-
-def _unfinalized(d: Path) -> str:
-    return (
-        f"has an .mcap file but no metadata.yaml: the recording was not finalized (the "
-        f"recorder was probably killed). Its written chunks may be recoverable: run "
-        f"`{REPAIR_COMMAND} {d}`, then analyse the repaired bag"
-    )
-
-
-def _explain(err: BaseException, bag: Path | None = None) -> str:
-    """A reader exception as one line, with what it most likely means."""
-    text = " ".join(str(a) for a in err.args) if err.args else type(err).__name__
-    text = text.strip().splitlines()[0].rstrip(":") if text.strip() else type(err).__name__
-    low = text.lower()
-    if "end magic" in low or "truncated" in low or isinstance(err, EOFError):
-        return (
-            f"the MCAP file is truncated or damaged ({text}); if the recording was cut "
-            f"short, try `{REPAIR_COMMAND} {bag or 'DIR'}`"
-        )
-    if "yaml" in low or "metadata" in low:
-        return f"metadata.yaml is unreadable or incomplete ({text})"
-    if "no type definitions" in low:
-        return "the bag stores no message definitions, so its messages cannot be decoded"
-    return f"{text} [{type(err).__name__}]"
-
-
-def read_run_info(reader: AnyReader) -> tuple[dict[str, Any] | None, str]:
-    """The run's metadata: the full /spacebot/run_info JSON, else metadata.yaml's summary."""
-    conns = [
-        c
-        for c in reader.connections
-        if c.topic == TOPICS["run_info"].name and c.msgtype == TOPICS["run_info"].msgtype
-    ]
-    if not conns:
-        conns = [
-            c
-            for c in reader.connections
-            if c.topic.endswith("run_info") and c.msgtype == "std_msgs/msg/String"
-        ]
-    for conn, _, raw in reader.messages(connections=conns) if conns else ():
-        try:
-            info = json.loads(reader.deserialize(raw, conn.msgtype).data)
-        except ValueError:
-            continue
-        if isinstance(info, dict):
-            return info, "topic"
-    for sub in reader.readers:
-        custom = (
-            getattr(getattr(getattr(sub, "storage", None), "metadata", None), "custom", None) or {}
-        )
-        if RUN_INFO_KEY in custom:
-            try:
-                info = json.loads(custom[RUN_INFO_KEY])
-            except ValueError:
-                continue
-            if isinstance(info, dict):
-                return info, "metadata"
-    return None, "none"
-
-
-def topic_names(info: dict[str, Any] | None) -> dict[str, str]:
-    """Topic names of a run: those its parameters name (``topics.*``), else the defaults."""
-    shared = section(info, SHARED_SECTION)
-    return {key: str(shared.get(f"topics.{key}", spec.name)) for key, spec in TOPICS.items()}
-
-
-def default_label(info: dict[str, Any] | None, path: Path) -> str:
-    """run.name plus planner/controller choices, or the directory name without metadata."""
-    if not info:
-        return path.name
-    name = info.get("name") or section(info, SHARED_SECTION).get("run.name") or path.name
-    choices = [c for c in (planner_choice(info), section(info, "controller").get("scheme")) if c]
-    return f"{name} ({', '.join(str(c) for c in choices)})" if choices else str(name)
-
-
-IDENTIFIER_KINDS = ("sw_rls", "forgetting", "rls_forgetting", "rls")
-IDENTIFYING_READINGS = ("theta", "payload")
-
-
-def identifier_kind(info: dict[str, Any] | None) -> str | None:
-    """Which online identifier the planner ran (rls, forgetting, sw_rls), from run_info.
-
-    The planner schema (params/planner_schema.py) always carries ``identifier.kind``, but only
-    ``kind: arns`` with ``reading: theta|payload`` identifies anything; other planners report
-    None. Without those keys (another schema), any identifier-named value is taken.
-    """
-    planner = section(info, "planner")
-    ident = planner.get("identifier.kind", planner.get("identifier"))
-    if "kind" in planner or "reading" in planner:
-        if planner.get("kind") != "arns" or planner.get("reading") not in IDENTIFYING_READINGS:
-            return None
-        return str(ident).lower() if ident else None
-    if isinstance(ident, str) and ident.lower() in IDENTIFIER_KINDS:
-        return ident.lower()
-    for value in planner.values():
-        if isinstance(value, str) and value.lower() in IDENTIFIER_KINDS:
-            return value.lower()
-    return None
-
-
-def planner_choice(info: dict[str, Any] | None) -> str | None:
-    """The planner's kind, with its reading and identifier (e.g. ``arns/theta/sw_rls``)."""
-    planner = section(info, "planner")
-    parts = [planner.get("kind")]
-    if planner.get("kind") == "arns":
-        parts.append(planner.get("reading"))
-    parts.append(identifier_kind(info))
-    parts = [str(p) for p in dict.fromkeys(parts) if p]
-    return "/".join(parts) or None
 
 
 class _RunReader:
@@ -260,6 +152,7 @@ class _RunReader:
         self.types: dict[str, str] = {}
         self.joint_names: list[str] = []
         self.n = 0
+        self.last_js = 0  # header stamp (ns) of the latest joint_states
         self.err_stats: WindowStats | None = None
         self.omega_stats = WindowStats(window[0], window[1], 1)
         self.kept: dict[str, KeptSeries] = {}
@@ -327,6 +220,7 @@ class _RunReader:
                 f"joint_states at stamp {k / 1e9:.6f} s has {len(pos)} positions, "
                 f"the first had {self.n}"
             )
+        self.last_js = k
         ref = self.pend_ref.pop(k, None)
         if ref is None:
             if self.has_ref:
@@ -334,6 +228,13 @@ class _RunReader:
                 self._bound_pending(self.pend_js)
         else:
             self._pair(k, pos, ref, self.pend_ref)
+        if self.state_kept.take():
+            self.state_kept.store(
+                k / 1e9,
+                np.concatenate((pos, msg.velocity))
+                if len(msg.velocity) == self.n
+                else np.r_[pos, np.full(self.n, np.nan)],
+            )
         if self.torque_from_effort is not None and self.torque_from_effort.take():
             self.torque_from_effort.store(k / 1e9, msg.effort)
 
@@ -427,14 +328,14 @@ class _RunReader:
         self._om_n = 0
 
     def on_pose(self, t_log: int, raw: bytes) -> None:
-        ks = self.kept["alpha_deg"]
+        ks = self.kept["base_pose"]
         if ks.take():
             msg = self._deser(raw, self.pose_type)
             st = msg.header.stamp
             q = msg.pose.orientation
             ks.store(
                 (st.sec * 1_000_000_000 + st.nanosec) / 1e9,
-                math.degrees(2.0 * math.atan2(q.z, q.w)),
+                (msg.pose.position.x, msg.pose.position.y, 2.0 * math.atan2(q.z, q.w)),
             )
 
     def on_torque(self, t_log: int, raw: bytes) -> None:
@@ -451,7 +352,8 @@ class _RunReader:
             m = self._deser(raw, MOMENTUM_TYPE)
             st = m.header.stamp
             ks.store(
-                (st.sec * 1_000_000_000 + st.nanosec) / 1e9, (m.p_x, m.p_y, m.l_com, m.l_origin)
+                (st.sec * 1_000_000_000 + st.nanosec) / 1e9,
+                (m.p_x, m.p_y, m.l_com, m.l_origin, m.com_x, m.com_y),
             )
 
     def on_identifier(self, t_log: int, raw: bytes) -> None:
@@ -492,6 +394,7 @@ class _RunReader:
         self.first_joint_state(first[2])
         n = self.n
         self.series("tracking_error_deg", n, js_topic)
+        self.state_kept = self.series("joint_state", 2 * n, js_topic)  # theta, theta_dot [rad]
         self.has_ref = self.connect("reference", self.on_reference, required=False)
         if self.has_ref:
             self.ref_type = self.types[names["reference"]]
@@ -501,7 +404,7 @@ class _RunReader:
             self.series("omega0_deg_s", 1, names["base_twist"])
         if self.connect("base_pose", self.on_pose, required=False):
             self.pose_type = self.types[names["base_pose"]]
-            self.series("alpha_deg", 1, names["base_pose"])
+            self.series("base_pose", 3, names["base_pose"])  # x0, y0 [m], alpha [rad]
         self.torque_from_effort = None
         if self.connect("torque_cmd", self.on_torque, required=False):
             self.torque_type = self.types[names["torque_cmd"]]
@@ -512,7 +415,7 @@ class _RunReader:
         mom = self._find_typed(MOMENTUM_TYPE, DEFAULT_MOMENTUM_TOPIC)
         if mom is not None:
             self.handlers[mom] = self.on_momentum
-            self.series("momentum", 4, mom)
+            self.series("momentum", 6, mom)  # P (x, y), L about CoM / origin, CoM (x, y)
         ident = self._find_typed(IDENTIFIER_TYPE, DEFAULT_IDENTIFIER_TOPIC)
         self.identifier_topic = ident
         self.identifier_meta: dict[str, Any] = {}
@@ -556,27 +459,39 @@ class _RunReader:
         return preferred if preferred in topics else topics[0]
 
 
+PAPER_WINDOW_S = (5.0, 40.0)  # paper_values.WINDOW_S: used when a bag names no window
+
+
 def read_run(
     path: str | Path,
-    window: tuple[float, float] = (5.0, 40.0),
+    window: tuple[float, float] | None = None,
     max_points: int | None = 20_000,
     label: str | None = None,
 ) -> RunData:
     """Analyse one bag: metrics over ``window`` (s) and series of at most ``max_points``.
 
-    Raises AnalysisError naming the bag and the problem for anything that is not a readable
-    spacebot run (missing, unfinalized, truncated, corrupted, foreign).
+    ``window=None`` takes the run's own ``run.metrics_window`` from its run_info (a capture
+    run's is 10-40 s), else the paper's 5-40 s. Raises AnalysisError naming the bag and the
+    problem for anything that is not a readable spacebot run (missing, unfinalized,
+    truncated, corrupted, foreign).
     """
     bag = resolve_bag(path)
-    lo, hi = float(window[0]), float(window[1])
-    if not lo <= hi:
-        raise AnalysisError(bag, f"empty metrics window {lo:g}-{hi:g} s")
     rr: _RunReader | None = None
     opened = False
     try:
         with AnyReader([bag]) as reader:
             opened = True
             info, source = read_run_info(reader)
+            plan = run_plan(info)
+            if window is not None:
+                lo, hi, window_source = float(window[0]), float(window[1]), "--window"
+            elif plan.window is not None:
+                (lo, hi), window_source = plan.window, "run_info"
+            else:
+                (lo, hi), window_source = PAPER_WINDOW_S, "paper default"
+            if not lo <= hi:
+                raise BagContentError(f"empty metrics window {lo:g}-{hi:g} s")
+            missing = _missing_steps(reader)
             rr = _RunReader(reader, topic_names(info), (lo, hi), max_points)
             duration = reader.duration / 1e9 if reader.message_count else 0.0
             rr.run()
@@ -597,7 +512,23 @@ def read_run(
         "omega0_deg_s": rr.omega_stats.result(),
         "pairs": {"matched": rr.matched, "unmatched": rr.unmatched},
     }
+    step = plan.dt_s or 0.0
+    ran = rr.last_js / 1e9 + step
     notes = list(rr.notes)
+    if plan.duration_s is not None and ran < plan.duration_s - max(0.5 * step, 1e-9):
+        notes.append(
+            f"cut short: ran {ran:.4g} of {plan.duration_s:g} s; the metrics cover "
+            + (
+                f"{lo:g}–{ran:.4g} s of the {lo:g}–{hi:g} s window"
+                if lo < ran < hi
+                else ("none of" if ran <= lo else "all of") + f" the {lo:g}–{hi:g} s window"
+            )
+        )
+    topics = missing.get("topics") if isinstance(missing.get("topics"), dict) else None
+    if topics:  # the recorder's own account of lost per-step messages (nodes/recorder.py)
+        steps = int(missing.get("steps") or 0)
+        good = {t: m for t, m in topics.items() if isinstance(m, dict)}
+        notes += [f"recorder: {line}" for line in describe_missing(good, steps)]
     if rr.has_ref and rr.matched == 0:
         notes.append("no joint_states/reference pair shares a header stamp: no tracking error")
     elif rr.unmatched:
@@ -609,10 +540,11 @@ def read_run(
             )
     if info is None:
         notes.append("no run metadata (no run_info topic, no metadata.yaml custom_data)")
-    alpha = rr.kept.get("alpha_deg")
     series = {name: (ks.t, ks.x) for name, ks in rr.kept.items() if ks.n}
-    if alpha is not None and alpha.n:  # α is wrapped to (-180, 180] by the quaternion
-        series["alpha_deg"] = (alpha.t, np.degrees(np.unwrap(np.radians(alpha.x), axis=0)))
+    if "base_pose" in series:  # α is wrapped to (-180, 180] by the quaternion
+        t_p, pose = series["base_pose"]
+        pose[:, 2] = np.unwrap(pose[:, 2])
+        series["alpha_deg"] = (t_p, np.degrees(pose[:, 2:3]))
     if rr.identifier_meta:
         metrics["identifier"] = rr.identifier_meta
     return RunData(
@@ -627,6 +559,9 @@ def read_run(
         message_counts=rr.counts,
         duration_s=duration,
         notes=notes,
+        plan=plan,
+        window_source=window_source,
+        ran_s=ran,
         kept_bytes=sum(ks.nbytes for ks in rr.kept.values()),
         peak_pending=rr.peak_pending,
     )
