@@ -14,12 +14,13 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "spacebot_ros"
-PURE = ["dynamics", "identification", "planning", "control", "params", "bag", "sim", "analysis"]
+PURE = ["dynamics", "identification", "planning", "control", "params", "bag", "sim", "analysis",
+        "viz"]
 PURE_MODULES = ["interfaces.py", "factory.py", "metrics.py"]
 
 # room -> rank; a module may import rooms of a lower rank (and its own room) only.
 RANK = {"paths": 0, "msg_schemas": 0, "metrics": 0, "params": 1, "runinfo": 2, "bag": 3,
-        "dynamics": 4, "identification": 5, "interfaces": 6, "planning": 7, "control": 7,
+        "dynamics": 4, "viz": 5, "identification": 5, "interfaces": 6, "planning": 7, "control": 7,
         "factory": 8, "sim": 9}
 
 

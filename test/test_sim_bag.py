@@ -35,9 +35,11 @@ def test_simulator_bag_has_every_topic_with_one_message_per_step(default_params,
     with AnyReader([result.bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         types = {c.topic: c.msgtype for c in reader.connections}
-        for spec in TOPICS.values():
+        markers = 13  # steps 0, 20, ..., 240 at viewer.rate 50 Hz (test_viz checks the content)
+        for key, spec in TOPICS.items():
             assert types[spec.name] == spec.msgtype
-            assert counts[spec.name] == (steps if spec.per_step else 1), spec.name
+            want = markers if key == "robot_markers" else steps if spec.per_step else 1
+            assert counts[spec.name] == want, spec.name
         joints = [c for c in reader.connections if c.topic == TOPICS["joint_states"].name]
         stamps, first = [], None
         for conn, t_ns, raw in reader.messages(connections=joints):

@@ -208,3 +208,114 @@ def _pose_from_quat(t_ns: int, v: np.ndarray) -> bytes:
             orientation=_T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=float(v[2]),
                                                            w=float(v[3]))))
     return TYPESTORE.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped")
+
+
+def marker_array(t_ns: int, markers: Sequence[dict], frame_id: str = "world") -> bytes:
+    """visualization_msgs/MarkerArray from marker dicts (spacebot_ros.viz.markers), all stamped
+    ``t_ns`` in ``frame_id``; ADD, no lifetime, not frame-locked, no points or mesh."""
+    t = _T
+    zero = t["builtin_interfaces/msg/Duration"](sec=0, nanosec=0)
+    head = header(t_ns, frame_id)
+    out = []
+    for m in markers:
+        x, y, z = m["position"]
+        qx, qy, qz, qw = m["orientation"]
+        sx, sy, sz = m["scale"]
+        r, g, b, a = m["color"]
+        out.append(t["visualization_msgs/msg/Marker"](
+            header=head, ns=m["ns"], id=int(m["id"]), type=int(m["type"]),
+            action=int(m["action"]),
+            pose=t["geometry_msgs/msg/Pose"](
+                position=t["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+                orientation=t["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw)),
+            scale=t["geometry_msgs/msg/Vector3"](x=sx, y=sy, z=sz),
+            color=t["std_msgs/msg/ColorRGBA"](r=r, g=g, b=b, a=a),
+            lifetime=zero, frame_locked=False, points=[], colors=[], texture_resource="",
+            texture=t["sensor_msgs/msg/CompressedImage"](
+                header=header(0), format="", data=np.zeros(0, np.uint8)),
+            uv_coordinates=[], text=m["text"], mesh_resource="",
+            mesh_file=t["visualization_msgs/msg/MeshFile"](filename="",
+                                                           data=np.zeros(0, np.uint8)),
+            mesh_use_embedded_materials=False))
+    msg = t["visualization_msgs/msg/MarkerArray"](markers=out)
+    return TYPESTORE.serialize_cdr(msg, "visualization_msgs/msg/MarkerArray")
+
+
+class MarkerArrayEncoder:
+    """Fast CDR for the robot's MarkerArray: the layout (namespaces, ids, types, colours, text
+    lengths) is fixed within a run, only the stamps, the float64 pose/scale slots and the
+    text's bytes change. Like TemplateEncoder, but the stamp recurs once per marker header.
+    A new layout (e.g. the payload's colour once it is held) builds one more template.
+    ``test_viz`` checks the bytes against ``marker_array`` (rosbags)."""
+
+    _SEC = 0x5E6F7081
+    _NSEC = 0x1A2B3C4D
+
+    def __init__(self, frame_id: str = "world") -> None:
+        self.frame_id = frame_id
+        self._templates: dict[tuple, tuple[bytes, np.ndarray, np.ndarray, list[int]]] = {}
+
+    @staticmethod
+    def _layout(markers: Sequence[dict]) -> tuple:
+        return tuple((m["ns"], m["id"], m["type"], m["action"], tuple(m["color"]),
+                      len(m["text"].encode())) for m in markers)
+
+    def _build(self, markers: Sequence[dict]) -> tuple[bytes, np.ndarray, np.ndarray, list[int]]:
+        n = 10 * len(markers)
+        rng = np.random.default_rng(54321)
+        sent = rng.uniform(1.0, 2.0, n) * 10.0 ** rng.integers(-200, 200, n)
+        fake = []
+        for i, m in enumerate(markers):
+            v = sent[10 * i:10 * i + 10]
+            length = len(m["text"].encode())
+            text = "".join(chr(0x41 + (7 * i + 3 * j) % 26) for j in range(length))
+            fake.append({**m, "position": tuple(v[0:3]), "orientation": tuple(v[3:7]),
+                         "scale": tuple(v[7:10]), "text": text})
+        t_ns = self._SEC * 1_000_000_000 + self._NSEC
+        template = bytes(marker_array(t_ns, fake, self.frame_id))
+        offsets = [_unique(template, struct.pack("<d", s)) for s in sent]
+        value_idx = (np.asarray(offsets, np.intp)[:, None] + np.arange(8)).ravel()
+        stamps = _all(template, struct.pack("<II", self._SEC, self._NSEC), len(markers))
+        stamp_idx = (np.asarray(stamps, np.intp)[:, None] + np.arange(8)).ravel()
+        texts = [_unique(template, f["text"].encode()) if f["text"] else -1 for f in fake]
+        return template, value_idx, stamp_idx, texts
+
+    def __call__(self, t_ns: int, markers: Sequence[dict]) -> bytes:
+        key = self._layout(markers)
+        entry = self._templates.get(key)
+        if entry is None:
+            entry = self._templates[key] = self._build(markers)
+        template, value_idx, stamp_idx, texts = entry
+        buf = np.frombuffer(bytearray(template), np.uint8)
+        values = np.fromiter((x for m in markers for x in (*m["position"], *m["orientation"],
+                                                         *m["scale"])), "<f8", len(value_idx) // 8)
+        buf[value_idx] = values.view(np.uint8)
+        stamp_bytes = np.frombuffer(struct.pack("<II", t_ns // 1_000_000_000,
+                                                t_ns % 1_000_000_000), np.uint8)
+        buf[stamp_idx] = np.tile(stamp_bytes, len(stamp_idx) // 8)
+        out = buf.tobytes()
+        if any(at >= 0 for at in texts):
+            raw = bytearray(out)
+            for at, m in zip(texts, markers, strict=True):
+                if at >= 0:
+                    text = m["text"].encode()
+                    raw[at:at + len(text)] = text
+            out = bytes(raw)
+        return out
+
+
+def _unique(buf: bytes, needle: bytes) -> int:
+    at = buf.find(needle)
+    if at < 0 or buf.find(needle, at + 1) >= 0:
+        raise ValueError("sentinel not unique in template; cannot build a fast encoder")
+    return at
+
+
+def _all(buf: bytes, needle: bytes, count: int) -> list[int]:
+    found, at = [], buf.find(needle)
+    while at >= 0:
+        found.append(at)
+        at = buf.find(needle, at + 1)
+    if len(found) != count:
+        raise ValueError(f"stamp found {len(found)} times in the template, expected {count}")
+    return found

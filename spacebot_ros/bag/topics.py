@@ -40,7 +40,9 @@ class TopicSpec:
     transient_local: bool = False
     lockstep_only: bool = False  # published only in lockstep mode (/clock)
     depth: int | None = None  # publisher history depth; None: LOOP_DEPTH
-    stamp: str = "header"  # where the step time is: "header" (first field), "label", "none"
+    stamp: str = "header"  # where the step time is: "header" (first field), "label",
+    # "marker" (the first marker's header: a MarkerArray), "none"
+    viewer_only: bool = False  # published by the viewer node (absent with bringup --no-viewer)
 
 
 LOOP_DEPTH = 1000
@@ -75,6 +77,15 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
         "/spacebot/identifier_state", "spacebot_msgs/msg/IdentifierState", per_step=False
     ),
     "pso_state": TopicSpec("/spacebot/pso_state", "spacebot_msgs/msg/PsoState", per_step=False),
+    # The robot drawn for Foxglove / RViz (docs/visualization.md): the viewer node, at
+    # viewer.rate per simulated second, stamped with the state it draws.
+    "robot_markers": TopicSpec(
+        "/spacebot/robot_markers",
+        "visualization_msgs/msg/MarkerArray",
+        per_step=False,
+        stamp="marker",
+        viewer_only=True,
+    ),
     "diagnostics": TopicSpec(
         "/diagnostics",
         "diagnostic_msgs/msg/DiagnosticArray",
@@ -88,7 +99,7 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
 TOPICS: dict[str, TopicSpec] = {
     k: GRAPH_TOPICS[k]
     for k in ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd", "momentum",
-              "run_info")
+              "robot_markers", "run_info")
 }
 
 RUN_INFO_KEY = "spacebot.run_info"
@@ -99,9 +110,11 @@ def publisher_depth(spec: TopicSpec) -> int:
     return LOOP_DEPTH if spec.depth is None else spec.depth
 
 
-def topics_for_mode(mode: str) -> dict[str, TopicSpec]:
-    """The topics a run in ``mode`` ('lockstep', 'realtime' or 'sim') carries."""
-    return {k: s for k, s in GRAPH_TOPICS.items() if mode != "realtime" or not s.lockstep_only}
+def topics_for_mode(mode: str, viewer: bool = True) -> dict[str, TopicSpec]:
+    """The topics a run in ``mode`` ('lockstep', 'realtime' or 'sim') carries (the viewer's
+    only when the graph has one)."""
+    return {k: s for k, s in GRAPH_TOPICS.items()
+            if (mode != "realtime" or not s.lockstep_only) and (viewer or not s.viewer_only)}
 
 
 def bag_qos(spec: TopicSpec) -> Qos:

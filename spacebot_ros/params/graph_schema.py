@@ -69,11 +69,19 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         "/spacebot/pso_state", "spacebot_msgs/PsoState, controller out (if it offers)"
     ),
     "topics.diagnostics": _s("/diagnostics", "diagnostic_msgs/DiagnosticArray, every node, 1 Hz"),
+    "topics.robot_markers": _s(
+        "/spacebot/robot_markers", "visualization_msgs/MarkerArray, viewer out"
+    ),
     # What the graph holds, so each node knows how many peers to wait for.
     "graph.recorder": _b(
         True,
         "A recorder is part of the graph: publishers wait until it "
         "has matched before the first step",
+    ),
+    "graph.viewer": _b(
+        True,
+        "A viewer is part of the graph: it publishes /spacebot/robot_markers and the "
+        "recorder waits for it before the first step (bringup --no-viewer: false)",
     ),
     "graph.sim_time": _s(
         "stamps",

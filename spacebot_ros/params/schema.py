@@ -27,6 +27,7 @@ from spacebot_ros.params.spec import (  # noqa: F401  (re-exported)
     _i,
     _s,
 )
+from spacebot_ros.params.viewer_schema import VIEWER_PARAMS
 
 SHARED = "/**"
 """Parameters every node reads (the nominal robot, the initial state, the run)."""
@@ -123,6 +124,7 @@ SCHEMA: dict[str, dict[str, ParamSpec]] = {
     "planner": PLANNER_PARAMS,
     "controller": CONTROLLER_PARAMS,
     "recorder": RECORDER_PARAMS,
+    "viewer": VIEWER_PARAMS,
 }
 SECTIONS: tuple[str, ...] = tuple(SCHEMA)
 

@@ -25,6 +25,8 @@ from spacebot_ros.interfaces import Controller, Planner
 from spacebot_ros.metrics import WindowStats
 from spacebot_ros.params import Params
 from spacebot_ros.runinfo import run_info_json, run_summary_json
+from spacebot_ros.viz.geometry import Geometry
+from spacebot_ros.viz.markers import decimation, marker_due, robot_markers
 
 Progress = Callable[[float, float, float, float], None]  # t, duration, rtf, |omega0|
 
@@ -60,6 +62,10 @@ class Simulator:
         self.dt = float(params.shared["run.dt"])
         self.steps = int(round(params.shared["run.duration"] / self.dt))
         self.encoders = encode.StepEncoders(self.names)
+        # The viewer node's markers, at its rate in simulated time (docs/visualization.md).
+        self.geometry = Geometry.from_params(params.shared, params.values["plant"])
+        self.marker_every = decimation(params.values["viewer"]["rate"], self.dt)
+        self.marker_encoder = encode.MarkerArrayEncoder()
         self.coupling = params.shared["run.coupling"]
         self.continuous = self.coupling == "continuous"
         if self.continuous and not hasattr(self.controller, "begin_step"):
@@ -157,3 +163,7 @@ class Simulator:
         bag.write(TOPICS["reference"].name, t_ns, enc.reference(t_ns, ref.q_d, ref.qd_d, ref.qdd_d))
         bag.write(TOPICS["torque_cmd"].name, t_ns, enc.torque(tau))
         bag.write(TOPICS["momentum"].name, t_ns, enc.momentum(t_ns, mom))
+        if marker_due(meas.step, self.marker_every):
+            q = np.concatenate((meas.base_pose, meas.theta))
+            bag.write(TOPICS["robot_markers"].name, t_ns, self.marker_encoder(
+                t_ns, robot_markers(self.geometry, q, meas.t, meas.omega0)))
