@@ -21,6 +21,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml"))),
         ("share/" + PACKAGE + "/config/schemes", sorted(glob("config/schemes/*.yaml"))),
+        ("share/" + PACKAGE + "/config/foxglove", sorted(glob("config/foxglove/*.json"))),
         ("share/" + PACKAGE + "/msg_defs/msg", sorted(glob("msg_defs/msg/*.msg"))),
         ("lib/" + PACKAGE, sorted(glob("launchers/*"))),
     ],

@@ -15,4 +15,5 @@ CONSOLE = {
     "spacebot-planner": "spacebot_ros.nodes.planner:entry",
     "spacebot-controller": "spacebot_ros.nodes.controller:entry",
     "spacebot-recorder": "spacebot_ros.nodes.recorder:entry",
+    "spacebot-viewer": "spacebot_ros.nodes.viewer:entry",
 }

@@ -18,6 +18,7 @@ from spacebot_ros.paths import default_params_file
 PROG = "spacebot-bringup"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_PRIORITY = 0  # opt-in: realtime priority can starve a loaded machine (nodes/priority.py)
+FOXGLOVE_PORT = 8765
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,6 +46,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-record",
         action="store_true",
         help="run without the recorder (no bag; timing figures only)",
+    )
+    parser.add_argument(
+        "--no-viewer",
+        action="store_true",
+        help="run without the viewer node (no /spacebot/robot_markers in the bag, no "
+        "--foxglove)",
+    )
+    parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=FOXGLOVE_PORT,
+        default=None,
+        metavar="PORT",
+        help="serve the graph's topics live to Foxglove over the Foxglove SDK's WebSocket "
+        f"server (subprotocol foxglove.sdk.v1) on PORT (default {FOXGLOVE_PORT}; 0: any "
+        "free port); docs/visualization.md",
+    )
+    parser.add_argument(
+        "--foxglove-host",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="address the Foxglove server binds to (default 127.0.0.1: this host only)",
     )
     parser.add_argument(
         "--priority",
@@ -112,12 +136,23 @@ def configure(args: argparse.Namespace) -> Config:
         overrides.setdefault("controller", {})["scheme"] = args.scheme
     if args.bag_root is not None:
         overrides.setdefault("recorder", {})["bag_root"] = args.bag_root
+    if args.foxglove is not None:
+        if args.no_viewer:
+            raise ConfigError(["--foxglove: the live view is served by the viewer node; "
+                               "allowed: --foxglove without --no-viewer"])
+        if not 0 <= args.foxglove <= 65535:
+            raise ConfigError([f"--foxglove {args.foxglove}: not a TCP port; allowed: an "
+                               "integer in [0, 65535]"])
+        overrides.setdefault("viewer", {}).update({
+            "foxglove.enabled": True, "foxglove.port": int(args.foxglove),
+            "foxglove.host": str(args.foxglove_host)})
     params = load_params(files, overrides)
     graph = {k: params.shared.get(k, spec.default) for k, spec in GRAPH_PARAMS.items()}
     # the plant's last line of saturation is the controller's limit (docs/graph.md, Faults)
     graph["graph.torque_limit"] = [float(x) for x in params.values["controller"]["torque_limit"]]
     graph.update(graph_over)
     graph["graph.recorder"] = not args.no_record
+    graph["graph.viewer"] = not args.no_viewer
     return Config(params, files, overrides, graph)
 
 

@@ -134,14 +134,23 @@ def format_faults(reports: Mapping[str, Mapping[str, Any]]) -> str:
 
 
 def check_counts(
-    counts: Mapping[str, int], names: Mapping[str, str], steps: int, mode: str
+    counts: Mapping[str, int],
+    names: Mapping[str, str],
+    steps: int,
+    mode: str,
+    marker_every: int | None = None,
 ) -> list[str]:
-    """Every topic present; per-step topics one message per step (realtime: the plant's)."""
+    """Every topic present; per-step topics one message per step (realtime: the plant's);
+    with a viewer (``marker_every`` steps between markers) its markers for every due state."""
     problems = []
-    for key, spec in topics_for_mode(mode).items():
+    for key, spec in topics_for_mode(mode, marker_every is not None).items():
         got = counts.get(names[key])
         if got is None:
             problems.append(f"bag: topic {names[key]} missing")
+        elif key == "robot_markers" and marker_every is not None:
+            want = -(-steps // marker_every)  # states 0, every, 2 every, ... below steps
+            if got != want:
+                problems.append(f"bag: {names[key]} has {got} messages, expected {want}")
         elif key == "run_info" and got != 1:
             problems.append(f"bag: {names[key]} has {got} messages, expected 1")
         elif key == "diagnostics" and got < 1:
@@ -160,6 +169,13 @@ def check_counts(
                     f"{'' if strict else 'at most '}{steps}"
                 )
     return problems
+
+
+def viewer_every(run: Bringup) -> int:
+    """Steps between two markers of the viewer (viz.markers.decimation of viewer.rate)."""
+    from spacebot_ros.viz.markers import decimation
+
+    return decimation(run.params.values["viewer"]["rate"], run.params.shared["run.dt"])
 
 
 def summarize(
@@ -195,6 +211,7 @@ def summarize(
             run.topic_names,
             plant["steps"] + (0 if done else 1),
             run.mode if done else "realtime",
+            viewer_every(run) if "viewer" in run.names else None,
         )
         missing = describe_missing(rec.get("missing", {}), int(rec.get("missing_of_steps", 0)))
         if missing:  # exactly which steps (also in metadata.yaml, custom_data spacebot.missing)

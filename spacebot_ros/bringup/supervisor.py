@@ -40,7 +40,12 @@ class Bringup:
         self.mode = str(self.params.shared["run.mode"])
         self.steps = int(round(self.params.shared["run.duration"] / self.params.shared["run.dt"]))
         self.record = not args.no_record
-        names = [n for n in NODES if self.record or n != "recorder"]
+        self.viewer = not args.no_viewer
+        names = [
+            n
+            for n in NODES
+            if (self.record or n != "recorder") and (self.viewer or n != "viewer")
+        ]
         if args.only:
             only = [n.strip() for n in args.only.split(",") if n.strip()]
             unknown = [n for n in only if n not in NODES]
@@ -96,6 +101,8 @@ class Bringup:
         }
         if bag_dir is not None:
             extra["recorder"] = {"bag_dir": str(bag_dir), "run_info_file": str(info_file)}
+        if self.viewer:
+            extra["viewer"] = {"run_info_file": str(info_file)}
         overrides = workdir / "overrides.yaml"
         overrides.write_text(overrides_yaml(self.cfg, extra), encoding="utf-8")
         env = child_env(workdir)
@@ -267,6 +274,14 @@ class Bringup:
         closes the bag with what it has)."""
         loop = [n for n in LOOP_NODES if n in self.children]
         rec = self.children.get("recorder")
+        viewer = self.children.get("viewer")
+        if viewer is not None and complete and not self.interrupted:
+            # the viewer first: it ends once it has drawn the run's last due state, so the
+            # recorder's drain below finds every marker already delivered
+            viewer.send(f"drain {steps}")
+            self._wait_done(["viewer"], 30.0)
+        elif viewer is not None:
+            loop = [*loop, "viewer"]
         if rec is not None and complete and not self.interrupted:
             rec.send(f"drain {steps}")
             self._wait_done(

@@ -64,6 +64,14 @@ def label_stamp_ns(raw: bytes) -> int | None:
         return None
 
 
+def marker_stamp_ns(raw: bytes) -> int | None:
+    """Stamp of a MarkerArray: its first marker's header (after the sequence length)."""
+    if len(raw) < 16 or raw[1] != 1 or struct.unpack_from("<I", raw, 4)[0] < 1:
+        return None
+    sec, nsec = struct.unpack_from("<iI", raw, 8)
+    return sec * 1_000_000_000 + nsec
+
+
 def minimal_run_info(params: dict[str, Any]) -> dict[str, Any]:
     """What the recorder knows by itself, when no bringup wrote a run-info file."""
     return {
@@ -89,7 +97,7 @@ class RecorderNode(GraphNode):
         from spacebot_ros.runinfo import run_summary_json
 
         p = ctx.params
-        self.specs = topics_for_mode(ctx.mode)
+        self.specs = topics_for_mode(ctx.mode, ctx.with_viewer)
         self.names = {k: wiring.topic_name(p, k) for k in self.specs}
         store = get_typestore(Stores.ROS2_JAZZY)
         msg_schemas.register_types(store)
@@ -149,7 +157,8 @@ class RecorderNode(GraphNode):
             )
             if key != "diagnostics":
                 ctx.subscriptions.append(sub)  # waited for at start-up
-            stamp = {"header": header_stamp_ns, "label": label_stamp_ns}.get(spec.stamp)
+            stamp = {"header": header_stamp_ns, "label": label_stamp_ns,
+                     "marker": marker_stamp_ns}.get(spec.stamp)
             self.inputs.append((order, key, stamp, sub))
         self.last_counts = dict(self.counts)
         self.poll_timer = ctx.steady_timer(float(p["poll_period"]), self.poll)

@@ -104,6 +104,10 @@ class NodeContext:
     def with_recorder(self) -> bool:
         return bool(self.params["graph.recorder"])
 
+    @property
+    def with_viewer(self) -> bool:
+        return bool(self.params["graph.viewer"])
+
     def publisher(self, key: str, msg_type: Any, expect: bool = True):
         """A publisher on topic ``key`` with the table's QoS, waited for at start-up."""
         spec = GRAPH_TOPICS[key]
@@ -111,7 +115,7 @@ class NodeContext:
             msg_type, topic_name(self.params, key), publisher_qos(spec)
         )
         self.publishers.append(
-            (pub, expected_subscribers(key, self.with_recorder) if expect else 0)
+            (pub, expected_subscribers(key, self.with_recorder, self.with_viewer) if expect else 0)
         )
         return pub
 

@@ -10,18 +10,18 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS
 
 PROTOCOL = "@spacebot"
 LOOP_NODES = ("plant", "planner", "controller")
-NODES = (*LOOP_NODES, "recorder")
+NODES = (*LOOP_NODES, "recorder", "viewer")
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 # Who publishes each topic and who takes it (spec section 6 table, plus the interface
 # package's topics). A node is ready when each of its publishers has matched every subscriber
 # node listed here and each of its subscriptions has matched a publisher.
 WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
-    "joint_states": ("plant", ("planner", "controller", "recorder")),
+    "joint_states": ("plant", ("planner", "controller", "recorder", "viewer")),
     # The spec's table sends twist to the planner and pose to the recorder only; the core's
     # planners and controllers read both (Measurement), so both go to both (docs/graph.md).
-    "base_twist": ("plant", ("planner", "controller", "recorder")),
-    "base_pose": ("plant", ("planner", "controller", "recorder")),
+    "base_twist": ("plant", ("planner", "controller", "recorder", "viewer")),
+    "base_pose": ("plant", ("planner", "controller", "recorder", "viewer")),
     "momentum": ("plant", ("recorder",)),
     "clock": ("plant", ("recorder",)),  # sim-time subscribers are best-effort, not waited for
     "reference": ("planner", ("controller", "recorder")),
@@ -30,13 +30,18 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
     "controller_terms": ("controller", ("recorder",)),
     "pso_state": ("controller", ("recorder",)),
     "run_info": ("recorder", ()),
+    # The viewer also takes reference and torque_cmd, but only while a Foxglove client wants
+    # them: never waited for.
+    "robot_markers": ("viewer", ("recorder",)),
 }
 
 
-def expected_subscribers(topic_key: str, with_recorder: bool) -> int:
-    """How many of our nodes subscribe to ``topic_key`` (the recorder only if there is one)."""
+def expected_subscribers(topic_key: str, with_recorder: bool, with_viewer: bool = False) -> int:
+    """How many of our nodes subscribe to ``topic_key`` (the recorder and the viewer only if
+    the graph has them)."""
     _, subs = WIRING[topic_key]
-    return sum(1 for s in subs if with_recorder or s != "recorder")
+    return sum(1 for s in subs
+               if (with_recorder or s != "recorder") and (with_viewer or s != "viewer"))
 
 
 def topic_name(params: Mapping[str, Any], key: str) -> str:

@@ -79,9 +79,10 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         "has matched before the first step",
     ),
     "graph.viewer": _b(
-        True,
-        "A viewer is part of the graph: it publishes /spacebot/robot_markers and the "
-        "recorder waits for it before the first step (bringup --no-viewer: false)",
+        False,
+        "A viewer is part of the graph: the plant waits for its subscriptions and the "
+        "recorder for its /spacebot/robot_markers before the first step (bringup sets it "
+        "unless --no-viewer)",
     ),
     "graph.sim_time": _s(
         "stamps",
