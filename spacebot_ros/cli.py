@@ -104,8 +104,15 @@ def compare_main(argv: Sequence[str] | None = None) -> int:
     return schemes_main(argv)
 
 
+def animate_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot animate BAG``: a GIF / MP4 of a recorded run (docs/visualization.md)."""
+    from spacebot_ros.analysis.animate import main as animate_cli
+
+    return animate_cli(argv)
+
+
 COMMANDS = {"sim": sim_main, "analyze": analyze_main, "plan-compare": plan_compare_main,
-            "compare": compare_main, "bag": bag_main}
+            "compare": compare_main, "bag": bag_main, "animate": animate_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -117,7 +124,8 @@ def main(argv: Sequence[str] | None = None) -> int:
               "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
               "  compare  controller schemes S0-S4, paper and 1 kHz settings (issue 4)\n"
               "  plan-compare  reactionless planners side by side (issue 3)\n"
-              "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)",
+              "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)\n"
+              "  animate  GIF / MP4 of a recorded run (spacebot animate BAG --help)",
               file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
         return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
     return COMMANDS[argv[0]](argv[1:])
