@@ -41,7 +41,7 @@ class LiveServer:
 
     @property
     def port(self) -> int:
-        return int(self.server.port())
+        return int(self.server.port)
 
     @property
     def url(self) -> str:

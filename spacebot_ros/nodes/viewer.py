@@ -143,7 +143,7 @@ class ViewerNode(GraphNode):
                 step = t_ns // self.dt_ns
                 if key == "js" and step > self.last_step:
                     self.last_step = step
-                if live is not None and step % self.live_every == 0:
+                if live is not None and topic in live.channels and step % self.live_every == 0:
                     live.log(topic, t_ns, raw)
                 if key in ("ref", "tau") or step % self.every:
                     continue
