@@ -63,4 +63,16 @@ def test_bad_bag_exits_2_with_a_clear_message(tmp_path, capsys, capture_bag):
     assert main(["animate", str(capture_bag), "--window", "5", "6"]) == EXIT_BAD_INPUT
     assert "outside the run" in capsys.readouterr().err
     assert main(["animate", str(capture_bag), "--out", "x.avi"]) == EXIT_BAD_INPUT
-    assert "allowed: a .gif or .mp4" in capsys.readouterr().err
+    assert "allowed: a .gif, .mp4 or .png" in capsys.readouterr().err
+
+
+def test_png_is_a_still_of_the_windows_last_frame(capture_bag, tmp_path):
+    still = tmp_path / "still.png"
+    gif = tmp_path / "last.gif"
+    assert main(["animate", str(capture_bag), "--window", "0.4", "0.5", "--out", str(still)]) == 0
+    assert main(["animate", str(capture_bag), "--window", "0.4", "0.5", "--out", str(gif)]) == 0
+    with Image.open(gif) as im:
+        im.seek(im.n_frames - 1)
+        last = im.convert("RGB").tobytes()
+    with Image.open(still) as im:
+        assert im.convert("RGB").tobytes() == last

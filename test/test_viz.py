@@ -161,3 +161,32 @@ def test_simulator_bag_markers_draw_the_recorded_states(default_params, tmp_path
         for i, m in enumerate(_by_ns(msg.markers)["joints"]):
             want = model.data.oMi[model.model.getJointId(f"j{i + 1}")].translation[:2]
             np.testing.assert_allclose([m.pose.position.x, m.pose.position.y], want, atol=1e-9)
+
+
+def test_shipped_foxglove_layout_is_the_sdks_build_and_names_our_topics():
+    import json
+
+    from spacebot_ros.bag.topics import GRAPH_TOPICS
+    from spacebot_ros.viz.foxglove_layout import ERROR_TOPIC, LAYOUT_FILE, build_layout
+
+    text = LAYOUT_FILE.read_text(encoding="utf-8")
+    assert text == build_layout(), "regenerate: python -m spacebot_ros.viz.foxglove_layout"
+    layout = json.loads(text)
+    names = {s.name for s in GRAPH_TOPICS.values()}
+
+    def panels(node):
+        if node.get("type") == "panel":
+            yield node
+        for item in node.get("items", []):
+            yield from panels(item["content"])
+
+    found = {p["panelType"]: p for p in panels(layout["content"])}
+    assert set(found) == {"ThreeDee", "Plot"}
+    assert set(found["ThreeDee"]["config"]["topics"]) == {GRAPH_TOPICS["robot_markers"].name}
+    plotted = [s["value"].split(".")[0] for p in panels(layout["content"])
+               if p["panelType"] == "Plot" for s in p["config"]["paths"]]
+    assert GRAPH_TOPICS["base_twist"].name in plotted and ERROR_TOPIC in plotted
+    assert set(plotted) <= names | {ERROR_TOPIC}
+    script = layout["userScripts"]["tracking_error"]["sourceCode"]
+    for key in ("joint_states", "reference"):
+        assert f'"{GRAPH_TOPICS[key].name}"' in script

@@ -327,6 +327,9 @@ def animate(bag: str | Path, out: str | Path | None = None, fps: float = 20.0,
     renderer = Renderer(geom, frames, size)
     path = Path(out) if out is not None else resolve_bag(bag) / "animation.gif"
     drawn = (renderer.frame(i) for i in range(len(frames.t)))
+    if path.suffix.lower() == ".png":  # a still: the window's last frame (trace, inset so far)
+        renderer.frame(len(frames.t) - 1).convert("RGB").save(path)
+        return path, 1
     if path.suffix.lower() == ".mp4":
         return path, write_mp4(path, drawn, fps, size)
     return path, write_gif(path, drawn, fps)
@@ -340,7 +343,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "run_info, payload, end-effector trace, attitude, time and an omega0 inset.")
     parser.add_argument("bag", metavar="BAG", help="run directory (or its .mcap)")
     parser.add_argument("--out", metavar="FILE", help="FILE.gif or FILE.mp4 (default: "
-                        "BAG/animation.gif)")
+                        "BAG/animation.gif); FILE.png: a still of the last frame")
     parser.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
     parser.add_argument("--speed", type=float, default=1.0,
                         help="simulated seconds per second of video (default 1)")
@@ -356,8 +359,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         problems.append(f"--speed {args.speed:g}: allowed: X > 0")
     if not (64 <= args.size[0] <= 4096 and 64 <= args.size[1] <= 4096):
         problems.append(f"--size {args.size}: allowed: 64..4096 pixels each")
-    if args.out and Path(args.out).suffix.lower() not in (".gif", ".mp4"):
-        problems.append(f"--out {args.out}: allowed: a .gif or .mp4 file name")
+    if args.out and Path(args.out).suffix.lower() not in (".gif", ".mp4", ".png"):
+        problems.append(f"--out {args.out}: allowed: a .gif, .mp4 or .png file name")
     if problems:
         for p in problems:
             print(f"spacebot animate: {p}", file=sys.stderr)

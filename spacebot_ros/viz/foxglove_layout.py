@@ -1,0 +1,87 @@
+"""The Foxglove layout shipped as config/foxglove/spacebot.json, built with the SDK's own types.
+
+A 3D panel on /spacebot/robot_markers in the inertial frame ``world``, a plot of omega0 (the
+base's angular velocity, Eq. 10-12's reactionless objective) and a plot of the joint tracking
+errors e_i = theta_i - q_d,i in degrees, which a user script in the layout computes by pairing
+/spacebot/joint_states with the /spacebot/reference of the same header stamp (what the
+analysis does, spacebot_ros.analysis.bagread). It works on a bag and on the live view alike.
+``python -m spacebot_ros.viz.foxglove_layout`` rewrites the file; test_viz checks it is current.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+ERROR_TOPIC = "/spacebot_viz/tracking_error"
+LAYOUT_FILE = Path(__file__).resolve().parents[2] / "config" / "foxglove" / "spacebot.json"
+
+TRACKING_ERROR_SCRIPT = """\
+// e_i = theta_i - q_d,i (deg): /spacebot/joint_states paired with the /spacebot/reference
+// of the same header stamp (state k), as spacebot analyze computes it.
+export const inputs = ["/spacebot/joint_states", "/spacebot/reference"];
+export const output = "%s";
+
+type Output = { header: any; error_deg: number[] };
+const positions = new Map<string, number[]>();
+const references = new Map<string, number[]>();
+
+export default function script(event: { topic: string; message: any }): Output | undefined {
+  const header = event.message.header;
+  const key = `${header.stamp.sec}.${header.stamp.nanosec}`;
+  if (event.topic === "/spacebot/reference") {
+    if (event.message.points.length === 0) return undefined;
+    references.set(key, Array.from(event.message.points[0].positions as number[]));
+  } else {
+    positions.set(key, Array.from(event.message.position as number[]));
+  }
+  const pos = positions.get(key);
+  const ref = references.get(key);
+  for (const m of [positions, references]) {
+    while (m.size > 2000) m.delete(m.keys().next().value as string);
+  }
+  if (pos === undefined || ref === undefined) return undefined;
+  positions.delete(key);
+  references.delete(key);
+  return { header, error_deg: pos.map((p, i) => ((p - ref[i]) * 180) / Math.PI) };
+}
+""" % ERROR_TOPIC
+
+
+def build_layout(n_joints: int = 4) -> str:
+    """The layout JSON (compact, as the SDK writes it)."""
+    import foxglove.layouts as fl
+
+    three = fl.ThreeDeePanel(
+        title="robot (inertial frame world)",
+        config=fl.ThreeDeeConfig(
+            follow_tf="world",
+            topics={"/spacebot/robot_markers": fl.BaseRendererRosMarkerTopicSettings(
+                visible=True)},
+            layers={"grid": fl.BaseRendererGridLayerSettings(frame_id="world", size=20,
+                                                             divisions=20)},
+        ),
+    )
+    omega = fl.PlotPanel(title="omega0 (rad/s)", config=fl.PlotConfig(paths=[
+        fl.PlotSeries(value="/spacebot/base_twist.twist.angular.z", label="omega0",
+                      timestamp_method="headerStamp")], show_legend=True))
+    errors = fl.PlotPanel(title="tracking error theta - q_d (deg)", config=fl.PlotConfig(
+        paths=[fl.PlotSeries(value=f"{ERROR_TOPIC}.error_deg[{i}]", label=f"e{i + 1}",
+                             timestamp_method="headerStamp") for i in range(n_joints)],
+        show_legend=True))
+    layout = fl.Layout(
+        content=fl.SplitContainer(direction="row", items=[
+            fl.SplitItem(proportion=3, content=three),
+            fl.SplitItem(proportion=2, content=fl.SplitContainer(direction="column", items=[
+                fl.SplitItem(content=omega), fl.SplitItem(content=errors)])),
+        ]),
+        user_scripts={"tracking_error": fl.UserScript(name="tracking error (deg)",
+                                                      source_code=TRACKING_ERROR_SCRIPT)},
+    )
+    return json.dumps(json.loads(layout.to_json()), indent=2) + "\n"
+
+
+if __name__ == "__main__":
+    LAYOUT_FILE.write_text(build_layout(), encoding="utf-8")
+    print(f"wrote {LAYOUT_FILE}", file=sys.stderr)
