@@ -19,7 +19,6 @@ topic; the reference and torque subscriptions are made only once a client has su
 from __future__ import annotations
 
 import json
-import struct
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from spacebot_ros.bag import encode
 from spacebot_ros.bag.topics import GRAPH_TOPICS
 from spacebot_ros.nodes import convert, runtime
 from spacebot_ros.nodes.qos import record_qos
+from spacebot_ros.nodes.recorder import header_stamp_ns
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.wiring import EXIT_FAILED, topic_name
 from spacebot_ros.viz.geometry import Geometry
@@ -43,15 +43,6 @@ DESCRIPTION = (
 STATE_KEYS = (("js", "joint_states"), ("twist", "base_twist"), ("pose", "base_pose"))
 LIVE_EXTRA = (("ref", "reference"), ("tau", "torque_cmd"))  # subscribed once a client wants
 LIVE_TOPICS = ("robot_markers", "joint_states", "base_twist", "reference", "torque_cmd")
-_STAMP = struct.Struct("<iI")
-
-
-def header_stamp(raw: bytes, at: int = 4) -> int | None:
-    """Stamp of a little-endian CDR message whose first field is a Header (at byte 4)."""
-    if len(raw) < at + 8 or raw[1] != 1:
-        return None
-    sec, nsec = _STAMP.unpack_from(raw, at)
-    return sec * 1_000_000_000 + nsec
 
 
 def load_geometry(params: dict[str, Any]) -> tuple[Geometry, str]:
@@ -137,7 +128,7 @@ class ViewerNode(GraphNode):
             if sub is None:
                 continue
             for raw in self._take(sub):
-                t_ns = header_stamp(raw) if key != "tau" else self._torque_stamp(raw)
+                t_ns = header_stamp_ns(raw) if key != "tau" else self._torque_stamp(raw)
                 if t_ns is None or t_ns < 0:
                     continue
                 step = t_ns // self.dt_ns

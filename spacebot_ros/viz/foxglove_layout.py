@@ -21,7 +21,7 @@ TRACKING_ERROR_SCRIPT = """\
 // e_i = theta_i - q_d,i (deg): /spacebot/joint_states paired with the /spacebot/reference
 // of the same header stamp (state k), as spacebot analyze computes it.
 export const inputs = ["/spacebot/joint_states", "/spacebot/reference"];
-export const output = "%s";
+export const output = "@ERROR_TOPIC@";
 
 type Output = { header: any; error_deg: number[] };
 const positions = new Map<string, number[]>();
@@ -46,7 +46,7 @@ export default function script(event: { topic: string; message: any }): Output |
   references.delete(key);
   return { header, error_deg: pos.map((p, i) => ((p - ref[i]) * 180) / Math.PI) };
 }
-""" % ERROR_TOPIC
+""".replace("@ERROR_TOPIC@", ERROR_TOPIC)
 
 
 def build_layout(n_joints: int = 4) -> str:
