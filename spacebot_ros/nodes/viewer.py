@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,8 +32,9 @@ from spacebot_ros.nodes.qos import record_qos
 from spacebot_ros.nodes.recorder import header_stamp_ns
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.wiring import EXIT_FAILED, topic_name
-from spacebot_ros.viz.geometry import Geometry
-from spacebot_ros.viz.markers import decimation, robot_markers
+
+if TYPE_CHECKING:
+    from spacebot_ros.viz.geometry import Geometry
 
 DESCRIPTION = (
     "Viewer node: the plant's states in, /spacebot/robot_markers (visualization_msgs/"
@@ -47,6 +48,8 @@ LIVE_TOPICS = ("robot_markers", "joint_states", "base_twist", "reference", "torq
 
 def load_geometry(params: dict[str, Any]) -> tuple[Geometry, str]:
     """The robot from the shared parameters, the payload from the run's metadata file."""
+    from spacebot_ros.viz.geometry import Geometry  # here: --help needs no Pinocchio
+
     plant = None
     note = "no viewer.run_info_file: the payload is not drawn"
     if params["run_info_file"]:
@@ -65,6 +68,7 @@ class ViewerNode(GraphNode):
         from visualization_msgs.msg import MarkerArray
 
         from spacebot_ros.nodes.codec import LoopCodecs
+        from spacebot_ros.viz.markers import decimation, robot_markers
 
         p = ctx.params
         self.geometry, note = load_geometry(p)
@@ -77,6 +81,7 @@ class ViewerNode(GraphNode):
         self.alpha = convert.PoseInput()
         self.join = convert.StampJoin([k for k, _ in STATE_KEYS], self.draw)
         self.encoder = encode.MarkerArrayEncoder()
+        self.robot_markers = robot_markers
         self.pub = ctx.publisher("robot_markers", MarkerArray)
         self.io = rclpy.create_node(f"{ctx.node.get_name()}_io", context=ctx.node.context)
         self.depth = int(p["queue_depth"])
@@ -154,7 +159,7 @@ class ViewerNode(GraphNode):
         n = self.geometry.n
         q = np.concatenate((self.alpha(got["pose"]), js[:n]))
         step = t_ns // self.dt_ns
-        markers = robot_markers(self.geometry, q, self.ctx.time.t_of(step), float(twist[2]))
+        markers = self.robot_markers(self.geometry, q, self.ctx.time.t_of(step), float(twist[2]))
         raw = self.encoder(t_ns, markers)
         self.pub.publish(raw)
         self.markers += 1
