@@ -200,7 +200,7 @@ def test_signal_to_bringup_stops_every_node_quickly_and_finalizes_the_bag(env, t
     proc = _bringup(tmp_path, env, "--duration", "30.0", "--mode", "realtime")
     seen = _wait_started(proc)
     pids = node_pids(proc.pid)
-    assert set(pids) == {"plant", "planner", "controller", "recorder"}, pids
+    assert set(pids) == {"plant", "planner", "controller", "recorder", "viewer"}, pids
     _wait_sim_time(proc, seen, 1.0)
     proc.send_signal(sig)
     # Every node gone, by bringup's own doing (it exits only after reaping them); how fast
