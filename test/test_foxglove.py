@@ -155,3 +155,12 @@ def test_bringup_foxglove_serves_the_graphs_markers_live(tmp_path):
         log = proc.communicate(timeout=120)[0]
     _check(out, 5)
     assert proc.returncode in (0, 130), log
+
+
+def test_foxglove_without_the_viewer_is_refused_before_anything_starts():
+    for args, says in ((["--no-viewer", "--foxglove"], "served by the viewer node"),
+                       (["--foxglove", "70000"], "not a TCP port")):
+        out = subprocess.run([sys.executable, "-m", "spacebot_ros.bringup", *args],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2, out.stderr
+        assert says in out.stderr and "allowed" in out.stderr and "nothing" not in out.stdout

@@ -24,7 +24,7 @@ FOXGLOVE_PORT = 8765
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
-        description="Run the ROS 2 node graph (plant, planner, controller, recorder), one "
+        description="Run the ROS 2 node graph (plant, planner, controller, recorder, viewer), one "
         "process each, in lockstep or realtime; record bags/<run-id>/ (rosbag2, "
         "MCAP) and print the result table.",
         epilog="DDS stays on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless that "
