@@ -72,11 +72,10 @@ def _quat_cylinder(angle: float) -> tuple[float, float, float, float]:
     return (-sz * h, cz * h, sz * h, cz * h)
 
 
-def _marker(ns: str, mid: int, kind: int, xyz, quat, scale, color, text: str = "") -> dict:
-    return {"ns": ns, "id": mid, "type": kind, "action": ADD,
-            "position": (float(xyz[0]), float(xyz[1]), float(xyz[2]) if len(xyz) > 2 else 0.0),
-            "orientation": tuple(float(x) for x in quat), "scale": tuple(float(x) for x in scale),
-            "color": color, "text": text}
+def _marker(ns: str, mid: int, kind: int, x: float, y: float, quat, scale, color,
+            text: str = "") -> dict:
+    return {"ns": ns, "id": mid, "type": kind, "action": ADD, "position": (x, y, 0.0),
+            "orientation": quat, "scale": scale, "color": color, "text": text}
 
 
 def robot_markers(geom: Geometry, q: np.ndarray, t: float, omega0: float,
@@ -88,32 +87,35 @@ def robot_markers(geom: Geometry, q: np.ndarray, t: float, omega0: float,
     the capture onwards, geometry.free_payload); else a free payload is drawn at the grasp point.
     """
     pose = pose or forward_kinematics(geom, q)
+    # plain floats from here on: a dozen markers of numpy scalars cost several times more
     w = geom.link_width
     half = geom.base_half
-    out = [_marker("base", 0, CUBE, pose.base, _quat_z(float(pose.alpha)),
+    bx, by = pose.base.tolist()
+    out = [_marker("base", 0, CUBE, bx, by, _quat_z(float(pose.alpha)),
                    (2 * half, 2 * half, half), COLORS["base"])]
-    ends = np.vstack((pose.joints[1:], pose.tip[None, :]))
-    for i in range(geom.n):
-        a, b = pose.joints[i], ends[i]
-        length = float(np.hypot(*(b - a)))
-        out.append(_marker("links", i, CYLINDER, 0.5 * (a + b),
-                           _quat_cylinder(float(pose.link_angles[i])), (w, w, length),
+    joints = pose.joints.tolist()
+    ends = [*joints[1:], pose.tip.tolist()]
+    angles = pose.link_angles.tolist()
+    for i, ((ax, ay), (ex, ey)) in enumerate(zip(joints, ends, strict=True)):
+        out.append(_marker("links", i, CYLINDER, 0.5 * (ax + ex), 0.5 * (ay + ey),
+                           _quat_cylinder(angles[i]), (w, w, math.hypot(ex - ax, ey - ay)),
                            COLORS["links"]))
-    for i in range(geom.n):
-        out.append(_marker("joints", i, SPHERE, pose.joints[i], (0.0, 0.0, 0.0, 1.0),
-                           (1.6 * w,) * 3, COLORS["joints"]))
+    ball = (1.6 * w,) * 3
+    for i, (jx, jy) in enumerate(joints):
+        out.append(_marker("joints", i, SPHERE, jx, jy, (0.0, 0.0, 0.0, 1.0), ball,
+                           COLORS["joints"]))
     held = geom.held(t)
     if geom.payload is not None:
         at, angle = pose.payload, float(pose.payload_angle)
         if not held and free_pose is not None:
             at, angle = free_pose
         side = 2.0 * geom.payload_half
-        out.append(_marker("payload", 0, CUBE, at, _quat_z(angle), (side, side, side),
+        px, py = (float(v) for v in at[:2])
+        out.append(_marker("payload", 0, CUBE, px, py, _quat_z(angle), (side, side, side),
                            COLORS["payload_held" if held else "payload_free"]))
-    com = system_com(geom, pose, held)
-    out.append(_marker("com", 0, SPHERE, com, (0.0, 0.0, 0.0, 1.0), (1.2 * w,) * 3,
+    cx, cy = system_com(geom, pose, held).tolist()
+    out.append(_marker("com", 0, SPHERE, cx, cy, (0.0, 0.0, 0.0, 1.0), (1.2 * w,) * 3,
                        COLORS["com"]))
-    label = (float(pose.base[0]), float(pose.base[1]) + geom.reach, 0.0)
-    out.append(_marker("text", 0, TEXT_VIEW_FACING, label, (0.0, 0.0, 0.0, 1.0),
+    out.append(_marker("text", 0, TEXT_VIEW_FACING, bx, by + geom.reach, (0.0, 0.0, 0.0, 1.0),
                        (0.0, 0.0, 0.25 * half), COLORS["text"], text_line(t, omega0)))
     return out
