@@ -1,6 +1,6 @@
 """The spacebot_msgs .msg definitions as text, found without importing ROS.
 
-The in-process simulator writes the same bags as the node graph (spec sections 7-8), with our
+The in-process simulator writes the same bags as the node graph (docs/graph.md), with our
 own types registered in rosbags from their .msg text; it must work where spacebot_msgs was never
 built. So the definitions come from the installed share dir when there is one (the text that
 was actually compiled, so bag schemas match what the live nodes publish) and otherwise from the

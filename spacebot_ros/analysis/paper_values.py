@@ -1,4 +1,4 @@
-"""The paper's reference results: Tables 3-6 (Section 6; spec section 9), window 5-40 s.
+"""The paper's reference results: Tables 3-6 (the paper's Section 6), window 5-40 s.
 
 Kept as data so ``spacebot analyze --paper`` can set them beside a run's numbers. The paper's
 "mean square" columns are in degrees (deg/s for the spacecraft), which only a root mean square

@@ -1,4 +1,4 @@
-"""Topic names, types and QoS of the bench (spec section 6): one table for nodes and bags.
+"""Topic names, types and QoS of the bench (docs/graph.md): one table for nodes and bags.
 
 QoS (docs/graph.md explains each choice):
 

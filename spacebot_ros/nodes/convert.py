@@ -50,7 +50,7 @@ def measurement_from(
 ):
     """The core's Measurement from the joint state values (position, velocity, effort), the
     base twist (v0x, v0y, omega0) and the base pose (x0, y0, alpha): the planner and the
-    controller see what the simulator hands them (spec section 7)."""
+    controller see what the simulator hands them (lockstep = simulator, docs/graph.md)."""
     from spacebot_ros.dynamics.plant import Measurement
 
     n = len(js) // 3

@@ -13,12 +13,12 @@ LOOP_NODES = ("plant", "planner", "controller")
 NODES = (*LOOP_NODES, "recorder", "viewer")
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
-# Who publishes each topic and who takes it (spec section 6 table, plus the interface
+# Who publishes each topic and who takes it (docs/graph.md's table, plus the interface
 # package's topics). A node is ready when each of its publishers has matched every subscriber
 # node listed here and each of its subscriptions has matched a publisher.
 WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
     "joint_states": ("plant", ("planner", "controller", "recorder", "viewer")),
-    # The spec's table sends twist to the planner and pose to the recorder only; the core's
+    # The minimal wiring sends twist to the planner and pose to the recorder only; the
     # planners and controllers read both (Measurement), so both go to both (docs/graph.md).
     "base_twist": ("plant", ("planner", "controller", "recorder", "viewer")),
     "base_pose": ("plant", ("planner", "controller", "recorder", "viewer")),

@@ -73,7 +73,7 @@ SHARED_PARAMS: dict[str, ParamSpec] = {
     "run.metrics_window": _da([5.0, 40.0], "Window [start, end] (s) of the paper's metrics",
                               0.0, 1e5, length=2),
     "run.name": _s("default", "Scenario name, used in the run id"),
-    # Topic names (spec section 6); every node reads the same table.
+    # Topic names (README, Recordings); every node reads the same table.
     "topics.joint_states": _s("/spacebot/joint_states", "sensor_msgs/JointState, plant out"),
     "topics.base_twist": _s("/spacebot/base_twist", "geometry_msgs/TwistStamped, plant out"),
     "topics.base_pose": _s("/spacebot/base_pose", "geometry_msgs/PoseStamped, plant out"),
@@ -83,7 +83,7 @@ SHARED_PARAMS: dict[str, ParamSpec] = {
 }
 
 PLANT_PARAMS: dict[str, ParamSpec] = {
-    # The truth about the captured object lives only here (spec section 3).
+    # The truth about the captured object lives only here (docs/method.md §1).
     "payload.mode": _s("attached", "attached: payload on link n from t = 0 (the paper); "
                        "capture: merged at payload.capture_time; none: no payload",
                        ("attached", "capture", "none")),
