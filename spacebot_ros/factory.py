@@ -7,6 +7,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from spacebot_ros.control.adaptive import SCHEME_KINDS, AdaptiveController
+from spacebot_ros.control.model_based import ModelBasedController
 from spacebot_ros.control.pd import PdController
 from spacebot_ros.interfaces import Controller, Planner
 from spacebot_ros.planning.arns import ArnsPlanner
@@ -21,6 +22,7 @@ PLANNERS: dict[str, Callable[[Mapping[str, Any]], Planner]] = {
 CONTROLLERS: dict[str, Callable[[Mapping[str, Any]], Controller]] = {
     "pd": PdController,
     **{name: AdaptiveController for name in SCHEME_KINDS},
+    "s5_model_pso_elm": ModelBasedController,
 }
 
 

@@ -13,8 +13,22 @@ CONTROLLER_PARAMS: dict[str, ParamSpec] = {
     "scheme": _s(
         "pd",
         "Joint controller: pd is a plain PD hold (baseline); s0_pd .. s4_pso_elm "
-        "are the paper's schemes (Section 6)",
-        ("pd", "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm"),
+        "are the paper's schemes (Section 6); s5_model_pso_elm is S5, the per-joint PSO-ELM "
+        "law on the joint-space dynamics of the model rebuilt from the planner's payload "
+        "estimate (docs/method.md)",
+        ("pd", "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm", "s5_model_pso_elm"),
+    ),
+    "model.networks": _s(
+        "pso_elm",
+        "s5_model_pso_elm: the per-joint terms u_A, u_R added to the bracket: pso_elm (S4's "
+        "PSO-ELM + robust term), robust_elm (ELM + robust, no PSO), none (ablation: "
+        "computed torque on the identified model alone)",
+        ("pso_elm", "robust_elm", "none"),
+    ),
+    "model.freeze_when_saturated": _b(
+        True,
+        "s5_model_pso_elm: hold the adaptive weights while the (direction-preserving) "
+        "torque saturation acts",
     ),
     "pd.kp": _da(
         [400.0] * 4,

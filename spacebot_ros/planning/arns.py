@@ -45,6 +45,12 @@ READINGS = ("nominal", "theta", "payload")
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
+def physical(pi: np.ndarray) -> bool:
+    """m > 0 and the inertia about the payload's own CoM, J - |h|^2 / m, > 0."""
+    m, hx, hy, J = (float(x) for x in pi)
+    return m > 0.0 and J - (hx * hx + hy * hy) / m > 0.0
+
+
 class ArnsPlanner:
     """Eq. (19) feedback planner; ``reading`` and ``identifier.kind`` select where a-hat comes from.
 
@@ -84,12 +90,15 @@ class ArnsPlanner:
         self._last_omega0, self._last_theta_dot = 0.0, np.zeros(self.n)
         self.steps = 0
         self.fallbacks = 0  # payload reading: steps where the rebuilt model was unphysical
+        self._last_t = 0.0
+        self._estimate_valid = False
 
     # ------------------------------------------------------------------ the step
     def step(self, meas: Measurement) -> Reference:
         """Identify from this measurement, then plan qdot_d by Eq. (19) and integrate q_d."""
         if not self.integrator.started:
             self.integrator.start(meas.theta)
+        self._last_t = meas.t
         self.a_hat, a_nom, identified = self._a_hat(meas)
         self._last_omega0, self._last_theta_dot = meas.omega0, meas.theta_dot
         pinv = self.pinv
@@ -108,6 +117,7 @@ class ArnsPlanner:
         if self.reading == "payload":
             assert self.payload_id is not None
             self.payload_id.update(q, measured_v(meas))
+            self._estimate_valid = use_id and physical(self.payload_id.estimate[:4])
             if not use_id:
                 return (a := self.mmap.rows(q).a), a, False
             try:
@@ -154,6 +164,7 @@ class ArnsPlanner:
             "a_hat": self.a_hat.copy(),
             "steps": self.steps,
             "fallbacks": self.fallbacks,
+            "estimate": (self._last_t, self._estimate_valid),
         }
 
     def load_state(self, state: Mapping[str, Any]) -> None:
@@ -170,6 +181,28 @@ class ArnsPlanner:
         self.a_hat = np.array(state["a_hat"], float)
         self.steps = int(state["steps"])
         self.fallbacks = int(state["fallbacks"])
+        self._last_t, self._estimate_valid = state.get("estimate", (0.0, False))
+
+    # ------------------------------------------------------------------ the estimate, for S5
+    def payload_estimate(self) -> dict[str, Any] | None:
+        """The payload estimate of the latest step (PayloadEstimate fields), None if no reading.
+
+        ``mass`` (kg), ``first_moment`` (m c_x, m c_y about joint n in link n's frame, kg m),
+        ``inertia`` (J about joint n's axis, kg m^2; the linear parameters the momentum is
+        linear in), ``valid`` (past the warm-up and physical: m > 0 and inertia about the CoM
+        > 0; the controller ignores an invalid one), ``trace_pn``, ``t`` (the state's time).
+        """
+        if self.payload_id is None:
+            return None
+        pi = self.payload_id.estimate[:4]
+        return {
+            "t": self._last_t,
+            "mass": float(pi[0]),
+            "first_moment": pi[1:3].copy(),
+            "inertia": float(pi[3]),
+            "valid": bool(self._estimate_valid),
+            "trace_pn": float(self.payload_id.trace_pn),
+        }
 
     # ------------------------------------------------------------------ what to record
     def diagnostics(self) -> dict[str, Any]:

@@ -68,6 +68,11 @@ class Simulator:
         self.marker_encoder = encode.MarkerArrayEncoder()
         self.coupling = params.shared["run.coupling"]
         self.continuous = self.coupling == "continuous"
+        # S5: the planner's payload estimate of each step reaches the controller before its
+        # torque, as the PayloadEstimate message of the same stamp does in the lockstep graph
+        self.estimate_link = (callable(getattr(self.planner, "payload_estimate", None))
+                              and callable(getattr(self.controller, "set_payload_estimate",
+                                                   None)))
         if self.continuous and not hasattr(self.controller, "begin_step"):
             raise ValueError(f"run.coupling = continuous needs a controller with begin_step/"
                              f"stage/end_step; {type(self.controller).__name__} has none")
@@ -90,6 +95,8 @@ class Simulator:
         try:
             for k in range(self.steps):
                 ref = self.planner.step(meas)
+                if self.estimate_link:
+                    self.controller.set_payload_estimate(self.planner.payload_estimate())
                 err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
                 omega_stats.add(meas.t, [math.degrees(meas.omega0)])
                 mom = self.plant.momentum() if bag is not None else None  # state k

@@ -1,0 +1,58 @@
+# ABLATION of S5: the networks (and the robust term) off - computed torque on the identified
+# model alone, u_A = u_R = 0. Same gains and loop as s5_model_pso_elm_1khz.yaml.
+# S5, "identified-model PSO-ELM": tau = M*_hat [qdd_d - (K + Lambda) ed - K Lambda e + u_A + u_R]
+# + c*_hat, with M*_hat, c*_hat the free-floating joint-space dynamics (base rows eliminated) of
+# the model rebuilt from the planner's payload estimate (nominal until the first valid one);
+# u_A, u_R S4's per-joint PSO-ELM and robust terms in rad/s^2 (docs/method.md, S5).
+# The 1 kHz digital loop: torque held over each 1 ms step (what the node graph runs).
+# Needs a planner with the payload reading, e.g.
+#   spacebot-sim -p config/default.yaml -p config/planner_arns_payload.yaml \
+#       -p config/schemes/s5_model_ct_1khz.yaml
+# With any other planner it runs on the nominal model throughout.
+# K = 200, Lambda = 20: closed-loop error poles at -200 and -20 rad/s once the model is right;
+# K dt = 0.2 at 1 kHz (the zoh PD alone is stable to K dt ~ 2 with a correct model).
+/**:
+  ros__parameters:
+    run:
+      name: s5_model_ct_1khz
+      coupling: zoh
+
+plant:
+  ros__parameters:
+    integrator:
+      substeps: 1
+
+controller:
+  ros__parameters:
+    scheme: s5_model_pso_elm
+    model:
+      networks: none
+      # anti-windup: hold beta while the direction-preserving saturation acts
+      freeze_when_saturated: true
+    gains:
+      K: [200.0, 200.0, 200.0, 200.0]
+      Lambda: [20.0, 20.0, 20.0, 20.0]
+    use_qdd_d: true
+    torque_limit: [500.0, 500.0, 500.0, 500.0]
+    seed: 0
+    adaptive:
+      hidden_nodes: 60
+      input_scaling: scaled
+      gamma: 100.0
+      # sigma = 0 (the paper's Eq. 26): with the model term the per-joint laws no longer
+      # fight each other through the coupling the model now accounts for
+      leakage: 0.0
+    robust:
+      kind: boundary
+      E_max: [2.0, 2.0, 2.0, 2.0]
+      phi: 0.05
+    pso:
+      preset: default
+      particles: 20
+      s_max: 1.0
+      period: 1000
+      window: 150
+      ridge: 0.001
+      margin: 0.0
+      refresh_pbest: true
+      dhat_filter_tau: 0.005

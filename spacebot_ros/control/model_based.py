@@ -1,0 +1,267 @@
+"""Scheme S5, "identified-model PSO-ELM": the per-joint law on the identified joint dynamics.
+
+The free-floating joint dynamics (base unactuated, Eq. 1 with its base rows eliminated by
+momentum conservation) are ``M*(q) thetaddot + c*(q, v) + d = tau`` with
+
+    M* = M_tt - M_tb M_bb^-1 M_bt,    c* = c_t - M_tb M_bb^-1 c_b
+
+(the Schur complement of the joint block of Eq. 1's M; c = C(q, v) v). S5 computes both on the
+robot model rebuilt from the planner's payload estimate (the nominal model until the first
+valid estimate arrives) and applies
+
+    tau = M*_hat(q) [qdd_d - (K + Lambda) ed - K Lambda e + u_A + u_R] + c*_hat(q, v)
+
+where the bracket is Eq. (20)'s with M_ii replaced by the full M*_hat: ``tau_PD = qdd_r - K r``
+with r = ed + Lambda e (Eq. 8) is exactly ``qdd_d - (K + Lambda) ed - K Lambda e``, and
+u_A = -h(x) beta_hat (Eq. 25), u_R = -E_max sat(r / phi) (Eq. 30) are the unchanged per-joint
+PSO-ELM and robust terms in rad/s^2 (:class:`JointController` evaluated with unit inertias).
+With a correct model the joints decouple: ``rdot = -K r + (D - h beta_hat) + u_R`` per joint,
+where D is now only the model error and the disturbance (M*^-1 d): the Lyapunov argument of
+joint_control.py holds with M_ii = 1 per joint, and the networks fit a residual ~20x smaller
+than the decentralized law leaves them.
+
+Saturation keeps the direction: ``tau = s tau_cmd`` with ``s = min(1, min_i limit_i/|tau_cmd_i|)``
+(clipping each joint alone would turn the commanded acceleration), and while saturated the
+adaptation is frozen (beta_dot = 0): the tracking error then says nothing about the network's
+fit (anti-windup).
+
+The payload enters the model in place: link n's Pinocchio inertia is its nominal inertia plus
+the payload's, built from the linear parameters pi = (m, m c_x, m c_y, J) by
+``pin.Inertia.FromDynamicParameters`` (linear in pi, so any estimate, even m = 0, is a valid
+input); no model is rebuilt per step. ``test_model_based`` checks M*, c* against a full
+``RobotModel`` rebuild to 1e-10.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from spacebot_ros.control.adaptive import scheme_from_params
+from spacebot_ros.control.joint_control import JointController, LawEval
+from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.interfaces import ControlOutput, Reference
+
+INNER_KINDS = {"pso_elm": "pso_elm", "robust_elm": "robust_elm", "none": "pd"}
+"""``model.networks`` -> the per-joint kind that supplies u_A, u_R (none: no u_A, no u_R)."""
+
+
+def payload_dynamic_parameters(pi: np.ndarray) -> np.ndarray:
+    """Pinocchio's 10 dynamic parameters (about link n's joint frame) of a planar payload.
+
+    pi = (m, h_x, h_y, J): mass, first moment and z-inertia about joint n. Izz = J is what acts
+    in the plane; Ixx, Iyy, Ixy are those of ``model._planar_inertia`` (I_cm on all three axes at
+    the CoM, shifted to the joint) so a physical estimate gives the very same body as
+    ``build_pinocchio_model``; they never act in planar motion.
+    """
+    m, hx, hy, J = (float(x) for x in pi)
+    if m > 0.0:
+        i_cm = J - (hx * hx + hy * hy) / m
+        ixx, iyy, ixy = i_cm + hy * hy / m, i_cm + hx * hx / m, -hx * hy / m
+    else:  # no CoM to shift from: any value, it does not act in the plane
+        ixx, iyy, ixy = J, J, 0.0
+    return np.array([m, hx, hy, 0.0, ixx, ixy, iyy, 0.0, 0.0, J])
+
+
+class JointSpaceDynamics:
+    """M*(q), c*(q, v) of the robot plus a payload of linear parameters pi on link n.
+
+    One Pinocchio model; :meth:`set_payload` writes link n's inertia in place.
+    """
+
+    def __init__(self, robot: RobotParams) -> None:
+        self.robot_model = RobotModel(robot)
+        self.model = self.robot_model.model
+        self.data = self.robot_model.data
+        self.link = self.model.njoints - 1  # the last joint carries link n (and the payload)
+        self.nominal_link = pin.Inertia(self.model.inertias[self.link])
+        self.pi = np.zeros(4)
+
+    def set_payload(self, pi: np.ndarray | None) -> None:
+        """Payload (m, h_x, h_y, J) about joint n; None or zeros = the nominal robot."""
+        self.pi = np.zeros(4) if pi is None else np.asarray(pi, float).copy()
+        extra = pin.Inertia.FromDynamicParameters(payload_dynamic_parameters(self.pi))
+        self.model.inertias[self.link] = self.nominal_link + extra
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M*, c*) at (q, v): Schur complement of the joint block (module docstring)."""
+        m = pin.crba(self.model, self.data, q)
+        m_bb = np.triu(m[:N_BASE, :N_BASE])
+        m_bb += np.triu(m_bb, 1).T
+        m_bt = m[:N_BASE, N_BASE:]
+        c = pin.nonLinearEffects(self.model, self.data, q, v)
+        x = np.linalg.solve(m_bb, np.column_stack((m_bt, c[:N_BASE])))
+        m_tt = np.triu(m[N_BASE:, N_BASE:])
+        m_tt += np.triu(m_tt, 1).T
+        m_star = m_tt - m_bt.T @ x[:, :-1]
+        c_star = c[N_BASE:] - m_bt.T @ x[:, -1]
+        return m_star, c_star
+
+
+def direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, float]:
+    """Scale tau uniformly so every |tau_i| <= limit_i; return (tau, scale in (0, 1])."""
+    ratio = np.max(np.abs(tau) / limit)
+    if not ratio > 1.0:  # also NaN: passed through, the plant refuses it
+        return tau, 1.0
+    s = 1.0 / ratio
+    return tau * s, s
+
+
+@dataclass
+class S5Context:
+    """What the continuous coupling holds over one control step."""
+
+    meas: Measurement
+    ref: Reference
+    m_star: np.ndarray
+    c_star: np.ndarray
+    start: LawEval | None = None
+    start_tau: np.ndarray | None = None
+    start_sat: np.ndarray | None = None
+
+
+class ModelBasedController:
+    """Scheme S5 (module docstring), behind the Controller interface (both couplings)."""
+
+    def __init__(self, params: Mapping[str, Any]) -> None:
+        base = scheme_from_params({**params, "scheme": "s4_pso_elm"})
+        inner = INNER_KINDS[params["model.networks"]]
+        self.scheme = replace(base, kind=inner, torque_limit=None)
+        self.n = len(params["robot.links.mass"])
+        self.law = JointController(self.scheme, self.n)
+        self.dyn = JointSpaceDynamics(RobotParams.from_params(params))
+        self.limit = np.asarray(params["torque_limit"], float)
+        self.freeze = bool(params["model.freeze_when_saturated"])
+        self.dt = float(params["run.dt"])
+        self.ones = np.ones(self.n)
+        self.last_pso = None
+        self.estimate_used = False  # a valid payload estimate has reached the model
+        self.estimate_updates = 0
+        self.frozen_steps = 0
+
+    # ---- the payload estimate -----------------------------------------------------------
+    def set_payload_estimate(self, est: Mapping[str, Any] | None) -> None:
+        """Adopt the planner's payload estimate if it is valid; keep the last valid one else.
+
+        ``est``: ``mass`` (kg), ``first_moment`` (m c_x, m c_y about joint n, kg m),
+        ``inertia`` (J about joint n, kg m^2), ``valid`` (bool) - the PayloadEstimate fields.
+        """
+        if est is None or not est["valid"]:
+            return
+        pi = np.r_[est["mass"], np.ravel(est["first_moment"])[:2], est["inertia"]]
+        if not np.all(np.isfinite(pi)):
+            return
+        if self.estimate_used and np.array_equal(pi, self.dyn.pi):
+            return
+        self.dyn.set_payload(pi)
+        self.estimate_used = True
+        self.estimate_updates += 1
+
+    @property
+    def beta(self) -> np.ndarray:
+        return self.law.beta
+
+    @property
+    def saturation_count(self) -> int:
+        return self.law.saturation_count
+
+    def diagnostics(self) -> dict[str, Any] | None:
+        """PsoState fields after a step that ran a PSO-ELM iteration (as AdaptiveController)."""
+        ev, pso = self.last_pso, self.law.pso
+        if ev is None or pso is None:
+            return None
+        return {
+            "best_fitness": pso.swarm.gbest_f.copy(),
+            "fitness_in_use": np.where(ev.adopted, ev.score_best, ev.score_in_use),
+            "adopted_count": pso.adoptions.copy(),
+            "iteration": ev.iteration,
+        }
+
+    def joint_dynamics(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        q = np.concatenate((meas.base_pose, meas.theta))
+        v = np.concatenate((meas.base_twist, meas.theta_dot))
+        return self.dyn(q, v)
+
+    # ---- the law --------------------------------------------------------------------------
+    def _torque(
+        self, ev_u: np.ndarray, m_star: np.ndarray, c_star: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(applied tau, per-joint over-limit flags of the command, saturated?)."""
+        tau_cmd = m_star @ ev_u + c_star
+        tau, s = direction_saturate(tau_cmd, self.limit)
+        return tau, np.abs(tau_cmd) > self.limit, s < 1.0
+
+    def _output(self, ev: LawEval, tau: np.ndarray, sat: np.ndarray, m_star, c_star):  # noqa: ANN001, ANN202
+        beta = self.law.beta
+        norm = np.sqrt(np.einsum("nl,nl->n", beta, beta)) if beta.size else np.zeros(self.n)
+        return ControlOutput(
+            tau,
+            sat,
+            {
+                "e": ev.e,
+                "r": ev.r,
+                "tau_pd": m_star @ ev.tau_pd,
+                "tau_a": m_star @ ev.tau_a,
+                "tau_r": m_star @ ev.tau_r,
+                "tau_model": c_star,
+                "beta_norm": norm,
+            },
+        )
+
+    def _observe(self, ev: LawEval, sat: np.ndarray, qd: np.ndarray) -> None:
+        """Count saturation on the law's counters, feed PSO (the bracket is its 'tau / M_ii')."""
+        self.last_pso = self.law.observe(self.dt, ev._replace(saturated=sat), qd, self.ones)
+
+    def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
+        """One zero-order-hold step: torque from beta_k, Euler beta_{k+1} unless saturated."""
+        m_star, c_star = self.joint_dynamics(meas)
+        law = self.law
+        ev = law.evaluate(
+            law.beta, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d, self.ones
+        )
+        tau, sat, saturated = self._torque(ev.tau, m_star, c_star)
+        if law.adaptive and not (saturated and self.freeze):
+            law.beta = law.beta + self.dt * ev.beta_dot
+        elif saturated:
+            self.frozen_steps += 1
+        self._observe(ev, sat, meas.theta_dot)
+        return self._output(ev, tau, sat, m_star, c_star)
+
+    # ---- continuous coupling: the law inside every integrator stage ----------------------
+    def begin_step(self, meas: Measurement, ref: Reference) -> S5Context:
+        return S5Context(meas, ref, *self.joint_dynamics(meas))
+
+    def stage(
+        self,
+        ctx: S5Context,
+        s: float,
+        theta: np.ndarray,
+        theta_dot: np.ndarray,
+        beta: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Torque and d(beta)/dt at meas.t + s; M*, c* held over the step (at its start)."""
+        ref = ctx.ref
+        q_d = ref.q_d + s * ref.qd_d if s else ref.q_d
+        ev = self.law.evaluate(beta, theta, theta_dot, q_d, ref.qd_d, ref.qdd_d, self.ones)
+        tau, sat, saturated = self._torque(ev.tau, ctx.m_star, ctx.c_star)
+        if ctx.start is None:
+            ctx.start, ctx.start_tau, ctx.start_sat = ev, tau, sat
+        beta_dot = ev.beta_dot
+        if saturated and self.freeze and beta_dot.size:
+            beta_dot = np.zeros_like(beta_dot)
+        return tau, beta_dot
+
+    def end_step(self, ctx: S5Context, beta: np.ndarray) -> ControlOutput:
+        """Adopt the integrated adaptive state; report the step's initial evaluation."""
+        ev = ctx.start
+        assert ev is not None and ctx.start_tau is not None, "stage() was never called"
+        self.law.beta = beta
+        if ctx.start_sat is not None and ctx.start_sat.any():
+            self.frozen_steps += 1
+        self._observe(ev, ctx.start_sat, ctx.meas.theta_dot)
+        return self._output(ev, ctx.start_tau, ctx.start_sat, ctx.m_star, ctx.c_star)
