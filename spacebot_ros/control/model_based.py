@@ -65,6 +65,7 @@ def payload_dynamic_parameters(pi: np.ndarray) -> np.ndarray:
         ixx, iyy, ixy = i_cm + hy * hy / m, i_cm + hx * hx / m, -hx * hy / m
     else:  # no CoM to shift from: any value, it does not act in the plane
         ixx, iyy, ixy = J, J, 0.0
+    # Pinocchio's order: m, m c (3), then Ixx, Ixy, Iyy, Ixz, Iyz, Izz about the frame origin
     return np.array([m, hx, hy, 0.0, ixx, ixy, iyy, 0.0, 0.0, J])
 
 
@@ -85,7 +86,11 @@ class JointSpaceDynamics:
     def set_payload(self, pi: np.ndarray | None) -> None:
         """Payload (m, h_x, h_y, J) about joint n; None or zeros = the nominal robot."""
         self.pi = np.zeros(4) if pi is None else np.asarray(pi, float).copy()
-        extra = pin.Inertia.FromDynamicParameters(payload_dynamic_parameters(self.pi))
+        if self.pi[0] == 0.0:  # no mass, no CoM: only a rotational inertia can be added
+            j = float(self.pi[3])
+            extra = pin.Inertia(0.0, np.zeros(3), np.diag([j, j, j]))
+        else:
+            extra = pin.Inertia.FromDynamicParameters(payload_dynamic_parameters(self.pi))
         self.model.inertias[self.link] = self.nominal_link + extra
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,132 @@
+"""Scheme S5 (control/model_based.py): the identified joint-space dynamics, the saturation, and a
+closed loop that stays stable with the planner's estimate.
+
+* M*, c* of the in-place payload update equal the Schur complement of a full ``RobotModel``
+  rebuild with that payload (Pinocchio crba / nonLinearEffects) to 1e-10, at random states
+  and payloads, also after switching payloads back and forth and back to none;
+* the saturation keeps the command's direction and freezes the adaptation;
+* the controller uses the nominal model until a valid estimate, and ignores invalid ones;
+* 10 s of the paper scenario with the payload planner and S5: loose bounds (a wrong sign or
+  a model that ignores the estimate breaks them; the tight numbers are in docs/method.md).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spacebot_ros.control.model_based import (
+    JointSpaceDynamics,
+    ModelBasedController,
+    direction_saturate,
+)
+from spacebot_ros.dynamics.model import N_BASE, PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.momentum_map import PayloadInertia
+from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.interfaces import Reference
+from spacebot_ros.params import load_params
+from spacebot_ros.sim.simulator import Simulator
+
+ROOT = Path(__file__).resolve().parents[1]
+S5_1KHZ = ROOT / "config" / "schemes" / "s5_model_pso_elm_1khz.yaml"
+
+
+def reduced(model: RobotModel, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Reference M*, c*: full symmetric M and C v of a rebuilt model, Schur complement."""
+    m, c = model.mass_matrix(q), model.bias_forces(q, v)
+    b, j = slice(0, N_BASE), slice(N_BASE, None)
+    m_star = m[j, j] - m[j, b] @ np.linalg.solve(m[b, b], m[b, j])
+    c_star = c[j] - m[j, b] @ np.linalg.solve(m[b, b], c[b])
+    return m_star, c_star
+
+
+@pytest.fixture
+def robot(default_params) -> RobotParams:  # noqa: ANN001
+    return RobotParams.from_params(default_params.shared)
+
+
+def test_in_place_payload_equals_full_rebuild(robot: RobotParams) -> None:
+    rng = np.random.default_rng(7)
+    dyn = JointSpaceDynamics(robot)
+    payloads = [PayloadParams(20.0, 5.0, 0.5), PayloadParams(3.0, 0.2, 0.1, 0.3),
+                PayloadParams(55.0, 12.0, -0.2, -0.1), None, PayloadParams(20.0, 5.0, 0.5)]
+    worst_m = worst_c = 0.0
+    for payload in payloads:
+        ref_model = RobotModel(robot, payload)
+        pi = None if payload is None else PayloadInertia.from_payload_params(robot, payload)
+        dyn.set_payload(None if pi is None else pi.as_vector())
+        for _ in range(10):
+            q = np.r_[rng.normal(size=2), rng.uniform(-np.pi, np.pi, 5)]
+            v = rng.normal(size=7)
+            m_ref, c_ref = reduced(ref_model, q, v)
+            m_star, c_star = dyn(q, v)
+            worst_m = max(worst_m, np.abs(m_star - m_ref).max() / np.abs(m_ref).max())
+            worst_c = max(worst_c, np.abs(c_star - c_ref).max() / max(np.abs(c_ref).max(), 1.0))
+            assert np.allclose(m_star, m_star.T, rtol=0, atol=1e-12)
+    assert worst_m < 1e-10 and worst_c < 1e-10, (worst_m, worst_c)
+
+
+def test_payload_changes_the_dynamics(robot: RobotParams) -> None:
+    """The in-place write acts (a no-op model would pass the test above for payload None)."""
+    dyn = JointSpaceDynamics(robot)
+    q = np.r_[0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0, -np.pi / 2]
+    m0, _ = dyn(q, np.zeros(7))
+    dyn.set_payload(PayloadInertia.from_payload_params(robot, PayloadParams(20, 5, 0.5))
+                    .as_vector())
+    m1, _ = dyn(q, np.zeros(7))
+    assert m1[3, 3] > 5 * m0[3, 3]  # the payload dominates joint 4's inertia
+    assert np.all(np.linalg.eigvalsh(m1 - m0) > -1e-9)  # adding a body adds a PSD term
+
+
+def test_direction_saturation_scales_uniformly() -> None:
+    tau = np.array([1000.0, -250.0, 100.0, 0.0])
+    limit = np.full(4, 500.0)
+    out, s = direction_saturate(tau, limit)
+    assert s == pytest.approx(0.5)
+    assert np.allclose(out, tau * 0.5) and np.abs(out).max() == pytest.approx(500.0)
+    same, s1 = direction_saturate(tau * 0.1, limit)
+    assert s1 == 1.0 and np.array_equal(same, tau * 0.1)
+
+
+def measurement(theta: np.ndarray, theta_dot: np.ndarray) -> Measurement:
+    return Measurement(0.0, 0, theta, theta_dot, np.zeros(3), np.zeros(3), np.zeros(4))
+
+
+def test_estimate_gating_and_frozen_adaptation(default_params) -> None:  # noqa: ANN001
+    params = load_params([ROOT / "config" / "default.yaml", S5_1KHZ])
+    ctrl = ModelBasedController(params.node("controller"))
+    theta = np.array([0.0, np.pi / 2, 0.0, -np.pi / 2])
+    est = {"mass": 20.0, "first_moment": [25.0, 0.0], "inertia": 36.25, "valid": False}
+    ctrl.set_payload_estimate(est)
+    assert not ctrl.estimate_used and np.all(ctrl.dyn.pi == 0)  # invalid: nominal kept
+    ctrl.set_payload_estimate({**est, "valid": True})
+    assert ctrl.estimate_used and ctrl.dyn.pi[0] == 20.0
+    ctrl.set_payload_estimate({**est, "mass": -3.0, "valid": False})
+    assert ctrl.dyn.pi[0] == 20.0  # the last valid estimate stays
+    # a small error: unsaturated, beta moves; a huge one: saturated, beta frozen
+    ref = Reference(0.0, theta + 1e-5, np.zeros(4), np.zeros(4))
+    out = ctrl.step(measurement(theta, np.zeros(4)), ref)
+    assert not out.saturated.any() and np.abs(ctrl.beta).max() > 0
+    beta = ctrl.beta.copy()
+    out = ctrl.step(measurement(theta, np.zeros(4)), Reference(0.0, theta + 1.0, np.ones(4),
+                                                                np.zeros(4)))
+    assert out.saturated.any() and np.abs(out.tau).max() == pytest.approx(500.0)
+    assert np.array_equal(ctrl.beta, beta) and ctrl.frozen_steps == 1
+
+
+def test_s5_closed_loop_stable_over_10_s_with_the_estimate() -> None:
+    params = load_params(
+        [ROOT / "config" / "default.yaml", ROOT / "config" / "planner_arns_payload.yaml", S5_1KHZ],
+        {"/**": {"run.duration": 10.0, "run.metrics_window": [5.0, 10.0]}},
+    )
+    sim = Simulator(params)
+    res = sim.run(bag_root=None)
+    assert np.all(np.isfinite(res.final_q)) and np.all(np.isfinite(res.final_v))
+    assert sim.controller.estimate_used and sim.controller.estimate_updates > 1000
+    rms = np.asarray(res.metrics["tracking_error_deg"]["rms"])
+    assert np.all(rms < 0.05), rms  # measured <= 0.004 deg over 5-40 s
+    assert res.metrics["omega0_deg_s"]["mean_abs"][0] < 0.05  # measured 0.003 deg/s
+    m_est = sim.planner.payload_estimate()["mass"]
+    assert abs(m_est - 20.0) < 1.0, m_est
