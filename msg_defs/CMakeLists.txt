@@ -14,6 +14,7 @@ set(msg_files
   "msg/ControllerTerms.msg"
   "msg/PsoState.msg"
   "msg/Momentum.msg"
+  "msg/PayloadEstimate.msg"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

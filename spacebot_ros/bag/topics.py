@@ -86,6 +86,11 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
         stamp="marker",
         viewer_only=True,
     ),
+    # The planner's payload estimate for the identified-model controller (S5): one per step
+    # from every planner (valid = false when it identifies no payload).
+    "payload_estimate": TopicSpec(
+        "/spacebot/payload_estimate", "spacebot_msgs/msg/PayloadEstimate"
+    ),
     "diagnostics": TopicSpec(
         "/diagnostics",
         "diagnostic_msgs/msg/DiagnosticArray",

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from spacebot_ros.nodes import diagnostics, runtime
-from spacebot_ros.nodes.convert import f64, set_stamp
+from spacebot_ros.nodes.convert import f64, set_stamp, stamp_ns
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import PlantStateInput
 
@@ -32,6 +32,12 @@ DESCRIPTION = (
 )
 
 TERM_FIELDS = ("e", "r", "tau_pd", "tau_a", "tau_r", "beta_norm")
+
+
+def estimate_from(values: np.ndarray) -> dict[str, Any]:
+    """The controller's estimate mapping from (m, m c_x, m c_y, J, valid)."""
+    return {"mass": values[0], "first_moment": values[1:3], "inertia": values[3],
+            "valid": bool(values[4])}
 
 
 def pso_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
@@ -47,7 +53,7 @@ def pso_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
 class ControllerNode(GraphNode):
     def __init__(self, ctx: NodeContext) -> None:
         super().__init__(ctx)
-        from spacebot_msgs.msg import ControllerTerms, PsoState
+        from spacebot_msgs.msg import ControllerTerms, PayloadEstimate, PsoState
         from std_msgs.msg import Float64MultiArray
 
         from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
@@ -59,7 +65,15 @@ class ControllerNode(GraphNode):
         self.pso_type = PsoState
         self.pso_pub = ctx.publisher("pso_state", PsoState)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
-        self.state = PlantStateInput(ctx, self.on_state, with_reference=True)
+        # S5 takes the planner's payload estimate: in lockstep the one of the same state
+        # (joined by stamp, so the graph equals the simulator bit for bit), in realtime the
+        # newest. Every controller subscribes (the planner's publisher waits for it).
+        self.uses_estimate = callable(getattr(self.controller, "set_payload_estimate", None))
+        self.join_estimate = self.uses_estimate and ctx.mode == "lockstep"
+        self.state = PlantStateInput(ctx, self.on_state, with_reference=True,
+                                     extra_keys=("est",) if self.join_estimate else ())
+        ctx.subscription("payload_estimate", PayloadEstimate, self.on_estimate)
+        self.estimates = 0
         self.codecs = self.state.codecs
         self.terms = ControllerTerms()
         self.saturations = 0
@@ -77,6 +91,8 @@ class ControllerNode(GraphNode):
         self.ctx.sim_time(t_ns)
         meas = self.state.measurement(t_ns, got)
         ref = self.state.reference(t_ns, got)
+        if self.join_estimate:
+            self.controller.set_payload_estimate(estimate_from(got["est"]))
         out = self.controller.step(meas, ref)
         self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
         self.state.timed(time.perf_counter() - t0)
@@ -102,6 +118,19 @@ class ControllerNode(GraphNode):
                     "nonfinite_inputs": self.nonfinite,
                 },
             )
+
+    def on_estimate(self, msg: Any) -> None:
+        """PayloadEstimate in: joined with its state (lockstep) or adopted as the newest."""
+        self.estimates += 1
+        if not self.uses_estimate:
+            return
+        values = np.array([msg.mass, *msg.first_moment, msg.inertia, float(msg.valid)])
+        if not np.all(np.isfinite(values)):  # never stall the join on a bad estimate
+            values = np.zeros(5)
+        if self.join_estimate:
+            self.state.join.add("est", stamp_ns(msg.header.stamp), values)
+        else:
+            self.controller.set_payload_estimate(estimate_from(values))
 
     def publish_terms(self, t_ns: int, out: Any) -> None:
         """ControllerTerms from ControlOutput.terms (absent terms: empty arrays)."""

@@ -26,6 +26,21 @@ DESCRIPTION = (
 )
 
 
+def payload_estimate_msg(msg: Any, t_ns: int, est: Any) -> Any:
+    """Fill a PayloadEstimate from a planner's ``payload_estimate()`` (None: invalid, zeros)."""
+    set_stamp(msg.header.stamp, t_ns)
+    if est is None:
+        msg.mass, msg.first_moment, msg.inertia = 0.0, [0.0, 0.0], 0.0
+        msg.valid, msg.trace_pn = False, 0.0
+        return msg
+    msg.mass = float(est["mass"])
+    msg.first_moment = [float(x) for x in est["first_moment"]]
+    msg.inertia = float(est["inertia"])
+    msg.valid = bool(est["valid"])
+    msg.trace_pn = float(est["trace_pn"])
+    return msg
+
+
 def identifier_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
     """IdentifierState from a planner's diagnostics mapping (field names as in the .msg)."""
     msg = msg_type()
@@ -45,7 +60,7 @@ def identifier_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
 class PlannerNode(GraphNode):
     def __init__(self, ctx: NodeContext) -> None:
         super().__init__(ctx)
-        from spacebot_msgs.msg import IdentifierState
+        from spacebot_msgs.msg import IdentifierState, PayloadEstimate
         from trajectory_msgs.msg import JointTrajectory
 
         from spacebot_ros.factory import make_planner  # here: --help needs no Pinocchio
@@ -55,6 +70,10 @@ class PlannerNode(GraphNode):
         self.ref_pub = ctx.publisher("reference", JointTrajectory)
         self.ident_type = IdentifierState
         self.ident_pub = ctx.publisher("identifier_state", IdentifierState)
+        # every step, from every planner: an S5 controller pairs it with the state in lockstep
+        self.estimate = getattr(self.planner, "payload_estimate", lambda: None)
+        self.est_msg = PayloadEstimate()
+        self.est_pub = ctx.publisher("payload_estimate", PayloadEstimate)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         self.state = PlantStateInput(ctx, self.on_state)
         self.codecs = self.state.codecs
@@ -70,6 +89,7 @@ class PlannerNode(GraphNode):
         self.ref_pub.publish(
             self.codecs.reference.encode(t_ns, np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d)))
         )
+        self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, self.estimate()))
         self.state.timed(time.perf_counter() - t0)
         self.t_ns = t_ns
         self.ctx.count_cpu()

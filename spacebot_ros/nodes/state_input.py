@@ -29,6 +29,7 @@ class PlantStateInput:
         ctx: NodeContext,
         on_state: Callable[[int, dict[str, Any]], None],
         with_reference: bool = False,
+        extra_keys: tuple[str, ...] = (),
     ) -> None:
         from geometry_msgs.msg import PoseStamped, TwistStamped
         from sensor_msgs.msg import JointState
@@ -48,7 +49,8 @@ class PlantStateInput:
             types["ref"] = JointTrajectory
             topics.append(("ref", "reference"))
         self.pose = convert.PoseInput()
-        self.join = convert.StampJoin([k for k, _ in topics], on_state)
+        # extra_keys: joined too, fed by the owner through ``self.join.add(key, t_ns, value)``
+        self.join = convert.StampJoin([k for k, _ in topics] + list(extra_keys), on_state)
         for key, topic in topics:
             ctx.subscription(topic, types[key], self.join.feed(key, self.inputs[key]), raw=True)
         self.compute = ComputeTimes()  # whole run

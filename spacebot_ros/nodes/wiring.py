@@ -26,6 +26,7 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
     "clock": ("plant", ("recorder",)),  # sim-time subscribers are best-effort, not waited for
     "reference": ("planner", ("controller", "recorder")),
     "identifier_state": ("planner", ("recorder",)),
+    "payload_estimate": ("planner", ("controller", "recorder")),
     "torque_cmd": ("controller", ("plant", "recorder")),
     "controller_terms": ("controller", ("recorder",)),
     "pso_state": ("controller", ("recorder",)),

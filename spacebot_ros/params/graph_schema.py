@@ -65,6 +65,10 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
     "topics.identifier_state": _s(
         "/spacebot/identifier_state", "spacebot_msgs/IdentifierState, planner out (if it offers)"
     ),
+    "topics.payload_estimate": _s(
+        "/spacebot/payload_estimate",
+        "spacebot_msgs/PayloadEstimate, planner out (every step), controller in (S5)",
+    ),
     "topics.pso_state": _s(
         "/spacebot/pso_state", "spacebot_msgs/PsoState, controller out (if it offers)"
     ),

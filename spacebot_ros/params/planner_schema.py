@@ -120,4 +120,19 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
         ("filtered", "omit", "raw"),
     ),
     "qdd.tau": _d(0.05, "qdd.mode filtered: low-pass time constant (s)", 0.0, 10.0),
+    "estimate.window": _i(
+        0,
+        "payload: SW-RLS window (control steps) of a second identifier that supplies only the "
+        "payload estimate published for the controller (S5); 0 = the planner's own identifier. "
+        "Longer averages sensor noise (docs/method.md, S5: 2000 with noise on)",
+        0,
+        10_000_000,
+    ),
+    "estimate.min_steps": _i(
+        0,
+        "payload: the published estimate is valid only once its identifier holds this many "
+        "steps of data (and it is physical: m > 0, inertia about its CoM > 0)",
+        0,
+        10_000_000,
+    ),
 }

@@ -86,6 +86,14 @@ class ArnsPlanner:
         if self.reading == "payload":
             opts = {**self.opts, "delta": float(params["payload.delta"])}
             self.payload_id = PayloadIdentifier(self.mmap, self.identifier_kind, **opts)
+        # S5's estimate: the planner's identifier, or a second, longer-window SW-RLS
+        self.estimate_window = int(params["estimate.window"])
+        self.estimate_min_steps = int(params["estimate.min_steps"])
+        self.estimate_id: PayloadIdentifier | None = None
+        if self.reading == "payload" and self.estimate_window > 0:
+            opts = {**self.opts, "delta": float(params["payload.delta"]),
+                    "window": self.estimate_window}
+            self.estimate_id = PayloadIdentifier(self.mmap, "sw_rls", **opts)
         self.a_hat = np.zeros(self.n)
         self._last_omega0, self._last_theta_dot = 0.0, np.zeros(self.n)
         self.steps = 0
@@ -116,8 +124,14 @@ class ArnsPlanner:
         use_id = self.steps >= self.warmup_steps
         if self.reading == "payload":
             assert self.payload_id is not None
-            self.payload_id.update(q, measured_v(meas))
-            self._estimate_valid = use_id and physical(self.payload_id.estimate[:4])
+            v = measured_v(meas)
+            self.payload_id.update(q, v)
+            est = self.payload_id
+            if self.estimate_id is not None:
+                est = self.estimate_id
+                est.update(q, v)
+            self._estimate_valid = (use_id and est.n_steps >= self.estimate_min_steps
+                                    and physical(est.estimate[:4]))
             if not use_id:
                 return (a := self.mmap.rows(q).a), a, False
             try:
@@ -161,6 +175,7 @@ class ArnsPlanner:
             "theta_id": None if self.theta_id is None else self.theta_id.ident.state(),
             "theta_prior": None if self.theta_id is None else self.theta_id.ident.theta0,
             "payload_id": None if self.payload_id is None else self.payload_id.state(),
+            "estimate_id": None if self.estimate_id is None else self.estimate_id.state(),
             "a_hat": self.a_hat.copy(),
             "steps": self.steps,
             "fallbacks": self.fallbacks,
@@ -178,6 +193,8 @@ class ArnsPlanner:
             self.theta_id.ident.load_state(state["theta_id"])
         if self.payload_id is not None and state["payload_id"] is not None:
             self.payload_id.load_state(state["payload_id"])
+        if self.estimate_id is not None and state.get("estimate_id") is not None:
+            self.estimate_id.load_state(state["estimate_id"])
         self.a_hat = np.array(state["a_hat"], float)
         self.steps = int(state["steps"])
         self.fallbacks = int(state["fallbacks"])
@@ -192,16 +209,17 @@ class ArnsPlanner:
         linear in), ``valid`` (past the warm-up and physical: m > 0 and inertia about the CoM
         > 0; the controller ignores an invalid one), ``trace_pn``, ``t`` (the state's time).
         """
-        if self.payload_id is None:
+        ident = self.estimate_id or self.payload_id
+        if ident is None:
             return None
-        pi = self.payload_id.estimate[:4]
+        pi = ident.estimate[:4]
         return {
             "t": self._last_t,
             "mass": float(pi[0]),
             "first_moment": pi[1:3].copy(),
             "inertia": float(pi[3]),
             "valid": bool(self._estimate_valid),
-            "trace_pn": float(self.payload_id.trace_pn),
+            "trace_pn": float(ident.trace_pn),
         }
 
     # ------------------------------------------------------------------ what to record
