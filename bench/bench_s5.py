@@ -43,7 +43,7 @@ CASES: dict[str, tuple[list[str], dict]] = {
         {"plant": {"payload.mode": "none"}},
     ),
     "s4_1khz": (BASE + ["config/schemes/s4_pso_elm_1khz.yaml"], {}),
-    "decentral": (BASE + ["config/schemes/s3_decentralized_tuned.yaml"], {}),
+    "decentral": (BASE + ["config/schemes/s4_pso_elm_tuned_paper.yaml"], {}),
 }
 
 

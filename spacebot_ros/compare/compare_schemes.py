@@ -1,4 +1,4 @@
-"""``spacebot compare``: the joint controllers S0-S4 side by side on the paper scenario (issue 4).
+"""``spacebot compare``: the joint controllers S0-S5 side by side on the paper scenario (issues 4, 11).
 
 Runs every scheme preset ``config/schemes/<scheme>_<setting>.yaml`` layered over the paper
 scenario in the in-process simulator, in both settings:
@@ -48,15 +48,20 @@ PROG = "spacebot compare"
 MAX_JOBS = 2
 EXIT_BAD_INPUT = 2
 
-SCHEMES: tuple[str, ...] = ("s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm")
+SCHEMES: tuple[str, ...] = (
+    "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm", "s5_model_pso_elm"
+)
 LABELS = {
     "s0_pd": "S0 PD",
     "s1_rbf": "S1 RBF",
     "s2_elm": "S2 ELM",
     "s3_robust_elm": "S3 robust ELM",
     "s4_pso_elm": "S4 PSO-ELM",
+    "s5_model_pso_elm": "S5 model PSO-ELM",
 }
 PAPER_KEY = {"s1_rbf": "S1", "s2_elm": "S2", "s3_robust_elm": "S3", "s4_pso_elm": "S4"}
+SHORT_KEY = {"s0_pd": "S0", **PAPER_KEY, "s5_model_pso_elm": "S5"}
+"""Scheme -> its short key; compare.json's ``schemes`` section is keyed by it (S0-S5)."""
 SETTINGS: tuple[str, ...] = ("paper", "1khz")
 SETTING_TITLES = {
     "paper": "paper setting: continuous-time law inside RK4, K = 500",
@@ -402,6 +407,16 @@ def write_outputs(
         "runs": list(results),
         "tables": tabs,
         "claims": {s: claims(t) for s, t in tabs.items()},
+        # the same numbers keyed S0..S5, per setting: {"S5": {"paper": {"table3": ...}}}
+        "schemes": {
+            SHORT_KEY[s]: {
+                setting: {k: t[k][s] for k in ("table3", "table4", "table5", "table6")}
+                for setting, t in tabs.items()
+                if s in t["table4"]
+            }
+            for s in SCHEMES
+            if any(s in t["table4"] for t in tabs.values())
+        },
     }
     json_path.write_text(json.dumps(doc, indent=2, default=_json_default))
     return csv_path, json_path
@@ -421,7 +436,7 @@ def _json_default(o: Any) -> Any:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
-        description="Run the controller schemes S0-S4 (config/schemes/) on the paper scenario "
+        description="Run the controller schemes S0-S5 (config/schemes/) on the paper scenario "
         "in the paper setting (continuous, K = 500) and the 1 kHz setting (zoh), "
         "one bag per run, and print the paper's Tables 3-6 beside ours.",
     )

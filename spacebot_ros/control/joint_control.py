@@ -277,6 +277,25 @@ class JointController:
         z *= self._neg_E
         return z
 
+    def _terms(self, beta, q, qd, q_d, qd_d, qdd_d):  # noqa: ANN001, ANN202
+        """The law's lines, once for both paths: (e, ed, r, u_PD, X, h, h beta or None,
+        beta_dot, u_R or None) - u_PD = qdd_r - K r, tau_A = -h beta (Eq. 25), beta_dot of
+        Eq. (26), u_R of Eq. (30); None where the scheme has no such term."""
+        e, ed, r, u_pd, X = self._common(q, qd, q_d, qd_d, qdd_d)
+        if self.adaptive:
+            hz = self.features.hidden(X.T[:, :, None])  # (n, l, 1)
+            h = hz[:, :, 0]
+            hb = np.matmul(beta[:, None, :], hz)[:, 0, 0]
+            beta_dot = h * (self.gamma * r)[:, None]
+            if self.leakage:
+                beta_dot -= self.leakage * beta
+        else:
+            h = np.empty((self.n, 0))
+            hb = None
+            beta_dot = h
+        u_r = self._robust(r) if self.robust else None
+        return e, ed, r, u_pd, X, h, hb, beta_dot, u_r
+
     def evaluate(
         self,
         beta: np.ndarray,
@@ -287,22 +306,17 @@ class JointController:
         qdd_d: np.ndarray,
         M_ii: np.ndarray,
     ) -> LawEval:
-        """Torque and adaptive-law derivative for the given beta (pure: no state changes)."""
-        e, ed, r, u_pd, X = self._common(q, qd, q_d, qd_d, qdd_d)
+        """Torque, its parts and the adaptive-law derivative for the given beta (pure).
+
+        The torque is summed from its parts, M u_PD + M u_A + M u_R, so the parts reported add
+        up to it exactly; :meth:`rate` forms M (u_PD + u_A + u_R) instead (one product, the
+        numbers the continuous coupling has always integrated).
+        """
+        e, ed, r, u_pd, X, h, hb, beta_dot, u_r = self._terms(beta, q, qd, q_d, qd_d, qdd_d)
         x = X[:N_INPUTS].T
-        if self.adaptive:
-            hz = self.features.hidden(X.T[:, :, None])  # (n, l, 1)
-            h = hz[:, :, 0]
-            u_a = np.matmul(beta[:, None, :], hz)[:, 0, 0]
-            np.negative(u_a, out=u_a)
-            beta_dot = h * (self.gamma * r)[:, None]
-            if self.leakage:
-                beta_dot -= self.leakage * beta
-        else:
-            h = np.empty((self.n, 0))
-            u_a = self._zeros
-            beta_dot = h
-        u_r = self._robust(r) if self.robust else self._zeros
+        u_a = self._zeros if hb is None else np.negative(hb)
+        if u_r is None:
+            u_r = self._zeros
         M = np.asarray(M_ii, float)
         tau_pd, tau_a, tau_r = M * u_pd, M * u_a, M * u_r
         tau_cmd = tau_pd + tau_a
@@ -323,17 +337,11 @@ class JointController:
         M_ii: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """(applied torque, beta_dot) only: what an integrator stage needs (pure, lean)."""
-        _, _, r, u, X = self._common(q, qd, q_d, qd_d, qdd_d)
-        if self.adaptive:
-            hz = self.features.hidden(X.T[:, :, None])
-            u -= np.matmul(beta[:, None, :], hz)[:, 0, 0]
-            beta_dot = hz[:, :, 0] * (self.gamma * r)[:, None]
-            if self.leakage:
-                beta_dot -= self.leakage * beta
-        else:
-            beta_dot = np.empty((self.n, 0))
-        if self.robust:
-            u += self._robust(r)
+        _, _, _, u, _, _, hb, beta_dot, u_r = self._terms(beta, q, qd, q_d, qd_d, qdd_d)
+        if hb is not None:
+            u -= hb
+        if u_r is not None:
+            u += u_r
         u *= M_ii
         np.maximum(u, self._neg_limit, out=u)
         np.minimum(u, self.limit, out=u)

@@ -135,4 +135,12 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
         0,
         10_000_000,
     ),
+    "reference.max_correction": _d(
+        0.0,
+        "arns: rate limit of Eq. (19): the correction qdot_d - thetadot is scaled (direction "
+        "kept) so no joint's exceeds this (rad/s); the tracking loop turns it into an "
+        "acceleration of ~(K + Lambda) x it. 0 = off (the paper)",
+        0.0,
+        100.0,
+    ),
 }

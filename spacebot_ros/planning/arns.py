@@ -45,6 +45,25 @@ READINGS = ("nominal", "theta", "payload")
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
+def limit_correction(qd_d: np.ndarray, theta_dot: np.ndarray, limit: float) -> np.ndarray:
+    """Rate-limited Eq. (19): scale the correction delta = qdot_d - thetadot so |delta|_inf <= limit.
+
+    Under Eq. (19) qdot_d = thetadot + delta with delta = k_omega a^+ omega0 +
+    (I - a^+ a^T)(xi_dot - thetadot): the velocity change the planner asks for this step. The
+    tracking loop answers a velocity error delta with an acceleration ~ (K + Lambda) delta, so a
+    bound on |delta| bounds the acceleration demanded at the start (qdot_d(0) != thetadot(0)),
+    after a capture and near a singular H_omega_phi (where a^+ omega0 spikes). Scaling keeps
+    delta's direction: a^T qdot_d - a^T thetadot = s k_omega omega0, the reactionless objective
+    with a smaller step (s in (0, 1]), and the null-space part stays in the null space. In
+    steady tracking delta ~ -edot is tiny and the limit never acts.
+    """
+    delta = qd_d - theta_dot
+    peak = float(np.max(np.abs(delta)))
+    if peak <= limit:
+        return qd_d
+    return theta_dot + delta * (limit / peak)
+
+
 def physical(pi: np.ndarray) -> bool:
     """m > 0 and the inertia about the payload's own CoM, J - |h|^2 / m, > 0."""
     m, hx, hy, J = (float(x) for x in pi)
@@ -73,6 +92,7 @@ class ArnsPlanner:
         self.theta_form = params["theta.form"]
         self.nominal_ratio = float(params["pinv.nominal_ratio"])
         self.warmup_steps = int(round(float(params["identifier.warmup"]) / self.dt))
+        self.max_correction = float(params["reference.max_correction"])
         self.opts = identifier_options(params)
         q0 = np.r_[
             params["initial.base_position"], params["initial.alpha"], params["initial.theta"]
@@ -115,6 +135,8 @@ class ArnsPlanner:
         qd_d = feedback_rates(
             self.a_hat, meas.theta_dot, meas.omega0, self.xi_dot, self.k_omega, pinv
         )
+        if self.max_correction > 0.0:
+            qd_d = limit_correction(qd_d, meas.theta_dot, self.max_correction)
         self.steps += 1
         return self.integrator.step(meas.t, qd_d)
 

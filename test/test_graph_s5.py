@@ -1,0 +1,74 @@
+"""S5 over ROS: the planner's PayloadEstimate reaches the controller node, and the lockstep graph
+stays bit-for-bit equal to the in-process simulator with scheme S5 (issue 11).
+
+One lockstep run of 2 s (ARNS payload planner + S5 1 kHz preset), the simulator on the same
+parameters. The estimate topic carries one message per step, stamped with its state, and its
+values are the planner's (valid from the warm-up on, mass near the truth by the end).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from graph_helpers import CONFIG, ROOT, bag_decoded, bag_raw, graph_env, run_bringup
+
+from spacebot_ros.bag.topics import GRAPH_TOPICS
+
+DURATION = 2.0
+STEPS = 2000
+DT_NS = 1_000_000
+BIT_EXACT = ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd")
+FILES = [ROOT / "config" / "planner_arns_payload.yaml",
+         ROOT / "config" / "schemes" / "s5_model_pso_elm_1khz.yaml"]
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory):
+    from test_graph import _require_ros
+
+    _require_ros()
+    args = []
+    for f in FILES:
+        args += ["-p", str(f)]
+    return run_bringup(tmp_path_factory.mktemp("s5"), *args, "--duration", str(DURATION),
+                       "--mode", "lockstep", env=graph_env())
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    from spacebot_ros.params import load_params
+    from spacebot_ros.sim.simulator import Simulator
+
+    params = load_params([CONFIG, *FILES], {"/**": {"run.duration": DURATION}})
+    sim = Simulator(params)
+    return sim, sim.run(tmp_path_factory.mktemp("sim_s5"))
+
+
+def test_lockstep_s5_is_the_simulators_bit_for_bit(graph, simulated) -> None:
+    assert graph.returncode == 0, graph.explain()
+    sim, res = simulated
+    assert sim.controller.estimate_used
+    for key in BIT_EXACT:
+        topic = GRAPH_TOPICS[key].name
+        a, b = bag_raw(graph.bag, topic), bag_raw(res.bag, topic)
+        assert len(a) == len(b) == STEPS, key
+        first = next((k for k, (x, y) in enumerate(zip(a, b, strict=True)) if x != y), None)
+        assert first is None, f"{key}: first differing step {first}"
+    plant = graph.result["reports"]["plant"]
+    assert plant["final_q"] == res.final_q.tolist()
+    assert plant["final_v"] == res.final_v.tolist()
+
+
+def test_payload_estimate_is_published_every_step_and_recorded(graph, simulated) -> None:
+    assert graph.returncode == 0, graph.explain()
+    msgs = bag_decoded(graph.bag, GRAPH_TOPICS["payload_estimate"].name)
+    assert [t for t, _ in msgs] == [k * DT_NS for k in range(STEPS)]
+    assert all(t == m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for t, m in msgs)
+    valid = np.array([m.valid for _, m in msgs])
+    assert not valid[0] and valid[-1]  # the warm-up, then valid
+    sim, _ = simulated
+    last = sim.planner.payload_estimate()
+    m = msgs[-1][1]
+    assert m.mass == last["mass"] and m.inertia == last["inertia"]
+    assert list(m.first_moment) == list(last["first_moment"])
+    assert abs(m.mass - 20.0) < 1.0
