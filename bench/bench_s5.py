@@ -38,6 +38,11 @@ CASES: dict[str, tuple[list[str], dict]] = {
          "config/schemes/s5_model_pso_elm_1khz.yaml"],
         {},
     ),
+    "capture_ct": (
+        ["config/default.yaml", "config/scenario_capture.yaml", "config/planner_arns_payload.yaml",
+         "config/schemes/s5_model_ct_1khz.yaml"],
+        {},
+    ),
     "no_payload": (
         BASE + ["config/schemes/s5_model_pso_elm_1khz.yaml"],
         {"plant": {"payload.mode": "none"}},

@@ -21,6 +21,24 @@ plant:
     integrator:
       substeps: 2
 
+# What S5 needs from the planner (ARNS with the payload reading; no effect on other planners).
+# Layered after config/planner_arns_payload.yaml, these keys override it (docs/method.md, S5):
+planner:
+  ros__parameters:
+    identifier:
+      # 2 s: averages sensor noise (u = 200 gave masses of -26 .. +20 kg with noise on)
+      window: 2000
+    estimate:
+      # a capture shows as a momentum residual of ~20 kg m/s: restart the window there
+      reset_residual: 5.0
+      # and publish the estimate as valid only 20 ms (60 momentum rows) after a restart
+      min_steps: 20
+    pinv:
+      # damped RNS: damping from |a| < 0.3 |a(theta0)| (0.05 before: q_d spikes near a
+      # singular H_omega_phi without a payload)
+      threshold: 0.3
+      max_damping: 0.3
+
 controller:
   ros__parameters:
     scheme: s5_model_pso_elm

@@ -1,4 +1,4 @@
-"""``spacebot compare``: the joint controllers S0-S5 side by side on the paper scenario (issues 4, 11).
+"""``spacebot compare``: the joint controllers S0-S5 side by side on the paper scenario.
 
 Runs every scheme preset ``config/schemes/<scheme>_<setting>.yaml`` layered over the paper
 scenario in the in-process simulator, in both settings:

@@ -143,4 +143,12 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
         0.0,
         100.0,
     ),
+    "estimate.reset_residual": _d(
+        0.0,
+        "payload: restart the payload identifiers (drop the window) when an a priori linear "
+        "momentum residual exceeds this (kg m/s): a capture changes all seven unknowns at "
+        "once, and a window of old rows would mix the two bodies for u steps. 0 = off",
+        0.0,
+        1e9,
+    ),
 }

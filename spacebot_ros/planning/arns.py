@@ -46,7 +46,7 @@ MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  #
 
 
 def limit_correction(qd_d: np.ndarray, theta_dot: np.ndarray, limit: float) -> np.ndarray:
-    """Rate-limited Eq. (19): scale the correction delta = qdot_d - thetadot so |delta|_inf <= limit.
+    """Rate-limited Eq. (19): scale delta = qdot_d - thetadot so that |delta|_inf <= limit.
 
     Under Eq. (19) qdot_d = thetadot + delta with delta = k_omega a^+ omega0 +
     (I - a^+ a^T)(xi_dot - thetadot): the velocity change the planner asks for this step. The
@@ -120,6 +120,9 @@ class ArnsPlanner:
         self.fallbacks = 0  # payload reading: steps where the rebuilt model was unphysical
         self._last_t = 0.0
         self._estimate_valid = False
+        self.reset_residual = float(params["estimate.reset_residual"])
+        self.resets = 0  # identifier restarts on a momentum residual above reset_residual
+        self._since_reset = 0
 
     # ------------------------------------------------------------------ the step
     def step(self, meas: Measurement) -> Reference:
@@ -147,12 +150,22 @@ class ArnsPlanner:
         if self.reading == "payload":
             assert self.payload_id is not None
             v = measured_v(meas)
-            self.payload_id.update(q, v)
-            est = self.payload_id
-            if self.estimate_id is not None:
-                est = self.estimate_id
-                est.update(q, v)
-            self._estimate_valid = (use_id and est.n_steps >= self.estimate_min_steps
+            idents = [self.payload_id] + ([self.estimate_id] if self.estimate_id else [])
+            for ident in idents:
+                ident.update(q, v)
+            self._since_reset += 1
+            if self.reset_residual > 0.0 and np.max(np.abs(idents[-1].eps1[:2])) > \
+                    self.reset_residual:
+                # the linear momentum no longer fits (a capture): forget the old rows, restart.
+                # Not the L row: L about the origin carries |r| x the velocity noise, and the
+                # base drifts metres from the origin over a run
+                self.resets += 1
+                self._since_reset = 1
+                for ident in idents:
+                    ident.ident = None
+                    ident.update(q, v)
+            est = idents[-1]
+            self._estimate_valid = (use_id and self._since_reset >= self.estimate_min_steps
                                     and physical(est.estimate[:4]))
             if not use_id:
                 return (a := self.mmap.rows(q).a), a, False
@@ -201,7 +214,7 @@ class ArnsPlanner:
             "a_hat": self.a_hat.copy(),
             "steps": self.steps,
             "fallbacks": self.fallbacks,
-            "estimate": (self._last_t, self._estimate_valid),
+            "estimate": (self._last_t, self._estimate_valid, self.resets, self._since_reset),
         }
 
     def load_state(self, state: Mapping[str, Any]) -> None:
@@ -220,7 +233,8 @@ class ArnsPlanner:
         self.a_hat = np.array(state["a_hat"], float)
         self.steps = int(state["steps"])
         self.fallbacks = int(state["fallbacks"])
-        self._last_t, self._estimate_valid = state.get("estimate", (0.0, False))
+        self._last_t, self._estimate_valid, self.resets, self._since_reset = state.get(
+            "estimate", (0.0, False, 0, 0))
 
     # ------------------------------------------------------------------ the estimate, for S5
     def payload_estimate(self) -> dict[str, Any] | None:
