@@ -28,10 +28,14 @@ planner:
       # 2 s: averages sensor noise (u = 200 gave masses of -26 .. +20 kg with noise on)
       window: 2000
     estimate:
-      # a capture shows as a momentum residual of ~20 kg m/s: restart the window there
-      reset_residual: 5.0
-      # and publish the estimate as valid only 20 ms (60 momentum rows) after a restart
-      min_steps: 20
+      # a capture shows as a linear-momentum residual of ~140 kg m/s (noise: <= 5 with the
+      # levels of docs/method.md): restart the windows there
+      reset_residual: 20.0
+      # the estimate is valid (used by S5) 5 steps (15 momentum rows) after a (re)start
+      min_steps: 5
+    reference:
+      # phase Eq. (19)'s correction in over 0.2 s at the start and after a capture (a restart)
+      ramp_time: 0.2
     pinv:
       # damped RNS: damping from |a| < 0.3 |a(theta0)| (0.05 before: q_d spikes near a
       # singular H_omega_phi without a payload)

@@ -280,6 +280,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             paths, fig_notes = write_figures(runs, out, dpi=args.dpi)
             figures = {name: p.name for name, p in paths.items()}
+            from spacebot_ros.analysis.payload_figure import NAME, write_payload_figure
+
+            est_path, est_notes = write_payload_figure(runs, out, dpi=args.dpi)
+            fig_notes += est_notes
+            if est_path is not None:
+                figures[NAME] = est_path.name
         (out / "tables.md").write_text(document_markdown(runs, tables, figures, fig_notes))
         (out / "tables.csv").write_text(tables_csv(tables))
         (out / "summary.json").write_text(summary_json(runs, tables, figures, fig_notes))

@@ -135,11 +135,12 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
         0,
         10_000_000,
     ),
-    "reference.max_correction": _d(
+    "reference.ramp_time": _d(
         0.0,
-        "arns: rate limit of Eq. (19): the correction qdot_d - thetadot is scaled (direction "
-        "kept) so no joint's exceeds this (rad/s); the tracking loop turns it into an "
-        "acceleration of ~(K + Lambda) x it. 0 = off (the paper)",
+        "arns: phase Eq. (19)'s correction qdot_d - thetadot in over this many seconds (linear "
+        "ramp, direction kept) at the start and after every payload-identifier restart "
+        "(estimate.reset_residual): bounds the acceleration the tracking loop is asked for "
+        "when omega0 and thetadot jump. 0 = off (the paper)",
         0.0,
         100.0,
     ),

@@ -45,23 +45,22 @@ READINGS = ("nominal", "theta", "payload")
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
-def limit_correction(qd_d: np.ndarray, theta_dot: np.ndarray, limit: float) -> np.ndarray:
-    """Rate-limited Eq. (19): scale delta = qdot_d - thetadot so that |delta|_inf <= limit.
+def ramp_correction(qd_d: np.ndarray, theta_dot: np.ndarray, s: float) -> np.ndarray:
+    """Eq. (19) with its correction phased in: thetadot + s (qdot_d - thetadot), s in [0, 1].
 
-    Under Eq. (19) qdot_d = thetadot + delta with delta = k_omega a^+ omega0 +
-    (I - a^+ a^T)(xi_dot - thetadot): the velocity change the planner asks for this step. The
-    tracking loop answers a velocity error delta with an acceleration ~ (K + Lambda) delta, so a
-    bound on |delta| bounds the acceleration demanded at the start (qdot_d(0) != thetadot(0)),
-    after a capture and near a singular H_omega_phi (where a^+ omega0 spikes). Scaling keeps
-    delta's direction: a^T qdot_d - a^T thetadot = s k_omega omega0, the reactionless objective
-    with a smaller step (s in (0, 1]), and the null-space part stays in the null space. In
-    steady tracking delta ~ -edot is tiny and the limit never acts.
+    Under Eq. (19) qdot_d = thetadot + delta, delta = k_omega a^+ omega0 +
+    (I - a^+ a^T)(xi_dot - thetadot): the velocity change the planner asks for. The tracking
+    loop answers a velocity error delta with an acceleration (K + Lambda) delta; at the start
+    (qdot_d(0) != thetadot(0)) and after a capture (omega0 and thetadot jump) delta is of order
+    1 rad/s, i.e. ~10^4 N m on the payload joint. Scaling by a ramp s = (t - t_event) / T keeps
+    delta's direction - a^T (qdot_d - thetadot) = s k_omega omega0, the reactionless objective
+    with a smaller gain, and the null-space part stays in the null space - and the peak
+    acceleration falls to ~0.6 delta sqrt((K + Lambda) / T) (delta decays as
+    exp(-(K + Lambda) t^2 / 2T) while s grows); s = 1 after T: Eq. (19) unchanged.
     """
-    delta = qd_d - theta_dot
-    peak = float(np.max(np.abs(delta)))
-    if peak <= limit:
+    if s >= 1.0:
         return qd_d
-    return theta_dot + delta * (limit / peak)
+    return theta_dot + max(s, 0.0) * (qd_d - theta_dot)
 
 
 def physical(pi: np.ndarray) -> bool:
@@ -92,7 +91,8 @@ class ArnsPlanner:
         self.theta_form = params["theta.form"]
         self.nominal_ratio = float(params["pinv.nominal_ratio"])
         self.warmup_steps = int(round(float(params["identifier.warmup"]) / self.dt))
-        self.max_correction = float(params["reference.max_correction"])
+        self.ramp_time = float(params["reference.ramp_time"])
+        self._event_t = 0.0  # the start (runs begin at t = 0), then each identifier restart
         self.opts = identifier_options(params)
         q0 = np.r_[
             params["initial.base_position"], params["initial.alpha"], params["initial.theta"]
@@ -138,8 +138,9 @@ class ArnsPlanner:
         qd_d = feedback_rates(
             self.a_hat, meas.theta_dot, meas.omega0, self.xi_dot, self.k_omega, pinv
         )
-        if self.max_correction > 0.0:
-            qd_d = limit_correction(qd_d, meas.theta_dot, self.max_correction)
+        if self.ramp_time > 0.0:
+            s = (meas.t - self._event_t) / self.ramp_time
+            qd_d = ramp_correction(qd_d, meas.theta_dot, s)
         self.steps += 1
         return self.integrator.step(meas.t, qd_d)
 
@@ -161,11 +162,14 @@ class ArnsPlanner:
                 # base drifts metres from the origin over a run
                 self.resets += 1
                 self._since_reset = 1
+                self._event_t = meas.t  # and phase Eq. (19)'s correction in again
                 for ident in idents:
                     ident.ident = None
                     ident.update(q, v)
             est = idents[-1]
-            self._estimate_valid = (use_id and self._since_reset >= self.estimate_min_steps
+            # valid once it rests on min_steps of data (not identifier.warmup: the controller
+            # should leave the nominal model as soon as the estimate is physical)
+            self._estimate_valid = (self._since_reset >= max(self.estimate_min_steps, 1)
                                     and physical(est.estimate[:4]))
             if not use_id:
                 return (a := self.mmap.rows(q).a), a, False
@@ -214,7 +218,8 @@ class ArnsPlanner:
             "a_hat": self.a_hat.copy(),
             "steps": self.steps,
             "fallbacks": self.fallbacks,
-            "estimate": (self._last_t, self._estimate_valid, self.resets, self._since_reset),
+            "estimate": (self._last_t, self._estimate_valid, self.resets, self._since_reset,
+                         self._event_t),
         }
 
     def load_state(self, state: Mapping[str, Any]) -> None:
@@ -233,8 +238,8 @@ class ArnsPlanner:
         self.a_hat = np.array(state["a_hat"], float)
         self.steps = int(state["steps"])
         self.fallbacks = int(state["fallbacks"])
-        self._last_t, self._estimate_valid, self.resets, self._since_reset = state.get(
-            "estimate", (0.0, False, 0, 0))
+        (self._last_t, self._estimate_valid, self.resets, self._since_reset,
+         self._event_t) = state.get("estimate", (0.0, False, 0, 0, 0.0))
 
     # ------------------------------------------------------------------ the estimate, for S5
     def payload_estimate(self) -> dict[str, Any] | None:
