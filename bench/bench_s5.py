@@ -7,7 +7,7 @@ max|e| exceeds ``--settle-deg`` within 10 s of the event), and, with the payload
 worst relative error of the estimated mass from 2 s on (2 s after a capture).
 
     PYTHONPATH=$PWD .venv/bin/python bench/bench_s5.py --cases paper_1khz,paper_paper,noise \
-        [--duration 40] [--json out.json]
+        [--duration 40] [--json out.json] [--override '{"planner": {"reference.ramp_time": 0.0}}']
 
 Not a test: it only measures (docs/method.md, S5, quotes its output).
 """
@@ -93,9 +93,11 @@ def settle(t: np.ndarray, err: np.ndarray, t0: float, tol_deg: float) -> float:
     return 0.0 if above.size == 0 else float(t[sel][above[-1]] - t0 + (t[1] - t[0]))
 
 
-def run_case(name: str, duration: float, settle_deg: float) -> dict:
+def run_case(name: str, duration: float, settle_deg: float, extra: dict | None = None) -> dict:
     files, over = CASES[name]
     over = {k: dict(v) for k, v in over.items()}
+    for section, values in (extra or {}).items():
+        over.setdefault(section, {}).update(values)
     over.setdefault("/**", {})["run.duration"] = float(duration)
     params = load_params([ROOT / f for f in files], over)
     sim = Simulator(params)
@@ -141,10 +143,12 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--settle-deg", type=float, default=0.01)
     ap.add_argument("--json")
+    ap.add_argument("--override", default="{}",
+                    help='JSON {section: {key: value}} layered last, e.g. the "before" planner')
     args = ap.parse_args()
     results = []
     for name in args.cases.split(","):
-        r = run_case(name, args.duration, args.settle_deg)
+        r = run_case(name, args.duration, args.settle_deg, json.loads(args.override))
         print(json.dumps(r), flush=True)
         results.append(r)
     if args.json:

@@ -30,6 +30,9 @@ planner:
       # 2 s: averages sensor noise (u = 200 gave masses of -26 .. +20 kg with noise on)
       window: 2000
     estimate:
+      # the payload is constant between captures: a growing-memory RLS averages the sensor
+      # noise down (restarted at a capture, below)
+      identifier: rls
       # a capture shows as a linear-momentum residual of ~140 kg m/s (noise: <= 5 with the
       # levels of docs/method.md): restart the windows there
       reset_residual: 20.0

@@ -120,12 +120,18 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
         ("filtered", "omit", "raw"),
     ),
     "qdd.tau": _d(0.05, "qdd.mode filtered: low-pass time constant (s)", 0.0, 10.0),
+    "estimate.identifier": _s(
+        "planner",
+        "payload: what supplies the payload estimate published for the controller (S5): "
+        "planner = the planner's own identifier; rls = a second, growing-memory RLS (the "
+        "payload is constant between captures; restarted by estimate.reset_residual); sw_rls = "
+        "a second SW-RLS of window estimate.window",
+        ("planner", "rls", "sw_rls"),
+    ),
     "estimate.window": _i(
-        0,
-        "payload: SW-RLS window (control steps) of a second identifier that supplies only the "
-        "payload estimate published for the controller (S5); 0 = the planner's own identifier. "
-        "Longer averages sensor noise (docs/method.md, S5: 2000 with noise on)",
-        0,
+        2000,
+        "payload, estimate.identifier sw_rls: its window (control steps)",
+        1,
         10_000_000,
     ),
     "estimate.min_steps": _i(

@@ -107,13 +107,13 @@ class ArnsPlanner:
             opts = {**self.opts, "delta": float(params["payload.delta"])}
             self.payload_id = PayloadIdentifier(self.mmap, self.identifier_kind, **opts)
         # S5's estimate: the planner's identifier, or a second, longer-window SW-RLS
-        self.estimate_window = int(params["estimate.window"])
+        self.estimate_kind = params["estimate.identifier"]
         self.estimate_min_steps = int(params["estimate.min_steps"])
         self.estimate_id: PayloadIdentifier | None = None
-        if self.reading == "payload" and self.estimate_window > 0:
+        if self.reading == "payload" and self.estimate_kind != "planner":
             opts = {**self.opts, "delta": float(params["payload.delta"]),
-                    "window": self.estimate_window}
-            self.estimate_id = PayloadIdentifier(self.mmap, "sw_rls", **opts)
+                    "window": int(params["estimate.window"])}
+            self.estimate_id = PayloadIdentifier(self.mmap, self.estimate_kind, **opts)
         self.a_hat = np.zeros(self.n)
         self._last_omega0, self._last_theta_dot = 0.0, np.zeros(self.n)
         self.steps = 0
@@ -163,6 +163,9 @@ class ArnsPlanner:
                 self.resets += 1
                 self._since_reset = 1
                 self._event_t = meas.t  # and phase Eq. (19)'s correction in again
+                if self.ramp_time > 0.0:
+                    # the merge made thetadot jump: do not differentiate the jump into qdd_d
+                    self.integrator.qd_prev = None
                 for ident in idents:
                     ident.ident = None
                     ident.update(q, v)
