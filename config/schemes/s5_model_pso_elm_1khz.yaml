@@ -31,9 +31,9 @@ planner:
       # the payload is constant between captures: a growing-memory RLS averages the sensor
       # noise down (restarted at a capture, below)
       identifier: rls
-      # a capture shows as a linear-momentum residual of ~140 kg m/s (noise: <= 5 with the
-      # levels of docs/method.md): restart the windows there
-      reset_residual: 20.0
+      # a capture shows as a persistent linear-momentum residual of m_p |v_tip| ~ 10-140 kg m/s;
+      # the sensor noise of docs/method.md gives <= 5 per step, ~1.6 low-passed: restart there
+      reset_residual: 3.0
       # the estimate is valid (used by S5) 5 steps (15 momentum rows) after a (re)start
       min_steps: 5
     reference:

@@ -152,8 +152,9 @@ PLANNER_PARAMS: dict[str, ParamSpec] = {
     ),
     "estimate.reset_residual": _d(
         0.0,
-        "payload: restart the payload identifiers (drop the window) when an a priori linear "
-        "momentum residual exceeds this (kg m/s): a capture changes all seven unknowns at "
+        "payload: restart the payload identifiers (drop the window) when the a priori linear "
+        "momentum residual, low-passed over ~5 steps, exceeds this (kg m/s): a capture "
+        "changes all seven unknowns at "
         "once, and a window of old rows would mix the two bodies for u steps. 0 = off",
         0.0,
         1e9,

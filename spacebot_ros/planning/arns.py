@@ -42,6 +42,7 @@ from spacebot_ros.planning.rns import (
 )
 
 READINGS = ("nominal", "theta", "payload")
+RESIDUAL_ALPHA = 0.2  # per-step low-pass of the change detector (~5 steps)
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
@@ -122,6 +123,7 @@ class ArnsPlanner:
         self._estimate_valid = False
         self.reset_residual = float(params["estimate.reset_residual"])
         self.resets = 0  # identifier restarts on a momentum residual above reset_residual
+        self._residual = np.zeros(2)  # low-passed a priori residual of P (change detection)
         self._since_reset = 0
 
     # ------------------------------------------------------------------ the step
@@ -155,13 +157,17 @@ class ArnsPlanner:
             for ident in idents:
                 ident.update(q, v)
             self._since_reset += 1
-            if self.reset_residual > 0.0 and np.max(np.abs(idents[-1].eps1[:2])) > \
+            # change detection on the a priori linear-momentum residual, low-passed over ~5
+            # steps (white sensor noise averages out, a capture's residual persists). Not the L
+            # row: L about the origin carries |r| x the velocity noise, and the base drifts
+            # metres from the origin over a run
+            self._residual += RESIDUAL_ALPHA * (idents[-1].eps1[:2] - self._residual)
+            if self.reset_residual > 0.0 and np.max(np.abs(self._residual)) > \
                     self.reset_residual:
-                # the linear momentum no longer fits (a capture): forget the old rows, restart.
-                # Not the L row: L about the origin carries |r| x the velocity noise, and the
-                # base drifts metres from the origin over a run
+                # the momentum no longer fits (a capture): forget the old rows, restart here
                 self.resets += 1
                 self._since_reset = 1
+                self._residual = np.zeros(2)
                 self._event_t = meas.t  # and phase Eq. (19)'s correction in again
                 if self.ramp_time > 0.0:
                     # the merge made thetadot jump: do not differentiate the jump into qdd_d
@@ -222,7 +228,7 @@ class ArnsPlanner:
             "steps": self.steps,
             "fallbacks": self.fallbacks,
             "estimate": (self._last_t, self._estimate_valid, self.resets, self._since_reset,
-                         self._event_t),
+                         self._event_t, self._residual.copy()),
         }
 
     def load_state(self, state: Mapping[str, Any]) -> None:
@@ -241,8 +247,8 @@ class ArnsPlanner:
         self.a_hat = np.array(state["a_hat"], float)
         self.steps = int(state["steps"])
         self.fallbacks = int(state["fallbacks"])
-        (self._last_t, self._estimate_valid, self.resets, self._since_reset,
-         self._event_t) = state.get("estimate", (0.0, False, 0, 0, 0.0))
+        (self._last_t, self._estimate_valid, self.resets, self._since_reset, self._event_t,
+         self._residual) = state.get("estimate", (0.0, False, 0, 0, 0.0, np.zeros(2)))
 
     # ------------------------------------------------------------------ the estimate, for S5
     def payload_estimate(self) -> dict[str, Any] | None:
