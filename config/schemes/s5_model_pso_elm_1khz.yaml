@@ -37,8 +37,8 @@ planner:
       # the estimate is valid (used by S5) 5 steps (15 momentum rows) after a (re)start
       min_steps: 5
     reference:
-      # phase Eq. (19)'s correction in over 0.2 s at the start and after a capture (a restart)
-      ramp_time: 0.2
+      # phase Eq. (19)'s correction in over 0.5 s at the start and after a capture (a restart)
+      ramp_time: 0.5
     pinv:
       # damped RNS: damping from |a| < 0.3 |a(theta0)| (0.05 before: q_d spikes near a
       # singular H_omega_phi without a payload)

@@ -140,11 +140,15 @@ class ArnsPlanner:
         qd_d = feedback_rates(
             self.a_hat, meas.theta_dot, meas.omega0, self.xi_dot, self.k_omega, pinv
         )
+        s = 1.0
         if self.ramp_time > 0.0:
-            s = (meas.t - self._event_t) / self.ramp_time
+            s = min(max((meas.t - self._event_t) / self.ramp_time, 0.0), 1.0)
             qd_d = ramp_correction(qd_d, meas.theta_dot, s)
         self.steps += 1
-        return self.integrator.step(meas.t, qd_d)
+        ref = self.integrator.step(meas.t, qd_d)
+        if s < 1.0:  # qdd_d holds the measured thetaddot (Eq. 19): ramp its feed-forward too
+            ref.qdd_d *= s
+        return ref
 
     def _a_hat(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray, bool]:
         """(a-hat for Eq. 19, the nominal a at the measured q, whether a-hat is identified)."""
