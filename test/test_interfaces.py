@@ -28,7 +28,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from spacebot_ros import msg_schemas
 
-MSG_NAMES = ("IdentifierState", "ControllerTerms", "PsoState", "Momentum")
+MSG_NAMES = ("IdentifierState", "ControllerTerms", "PsoState", "Momentum", "PayloadEstimate")
 # The interface contract other modules code against (field names, in declaration order).
 FIELDS = {
     "IdentifierState": [
@@ -57,6 +57,7 @@ FIELDS = {
     ],
     "PsoState": ["header", "best_fitness", "fitness_in_use", "adopted_count", "iteration"],
     "Momentum": ["header", "p_x", "p_y", "l_com", "l_origin", "com_x", "com_y", "t"],
+    "PayloadEstimate": ["header", "mass", "first_moment", "inertia", "valid", "trace_pn"],
 }
 U64_MAX = 2**64 - 1
 
@@ -128,7 +129,11 @@ def _samples(m: ModuleType) -> dict[str, Any]:
     mom = m.Momentum(
         p_x=259.0, p_y=103.6, l_com=-12.34, l_origin=56.78, com_x=0.0123, com_y=-0.0456, t=5.001
     )
+    est = m.PayloadEstimate(
+        mass=19.999999999, first_moment=[24.99, -1e-300], inertia=36.25, valid=True, trace_pn=7e-5
+    )
     return {
+        "PayloadEstimate": _stamp(est, 10, 1000000, ""),
         "IdentifierState": _stamp(ident, 12, 345000000, "spacebot"),
         "ControllerTerms": _stamp(terms, -1, 999999999, "j1..j4"),
         "PsoState": _stamp(pso, 40, 0, ""),
