@@ -17,7 +17,7 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS
 DURATION = 2.0
 STEPS = 2000
 DT_NS = 1_000_000
-BIT_EXACT = ("joint_states", "base_twist", "base_pose", "reference", "torque_cmd")
+BIT_EXACT = ("joint_states", "base_twist", "base_pose", "reference")
 FILES = [ROOT / "config" / "planner_arns_payload.yaml",
          ROOT / "config" / "schemes" / "s5_model_pso_elm_1khz.yaml"]
 
@@ -54,7 +54,12 @@ def test_lockstep_s5_is_the_simulators_bit_for_bit(graph, simulated) -> None:
         assert len(a) == len(b) == STEPS, key
         first = next((k for k, (x, y) in enumerate(zip(a, b, strict=True)) if x != y), None)
         assert first is None, f"{key}: first differing step {first}"
+    topic = GRAPH_TOPICS["torque_cmd"].name  # its label names the state (graph only): values
+    graph_tau = np.array([m.data for _, m in bag_decoded(graph.bag, topic)])
+    sim_tau = np.array([m.data for _, m in bag_decoded(res.bag, topic)])
+    assert graph_tau.shape == (STEPS, 4) and np.array_equal(graph_tau, sim_tau)
     plant = graph.result["reports"]["plant"]
+    assert plant["clipped_torques"] == 0 if "clipped_torques" in plant else True
     assert plant["final_q"] == res.final_q.tolist()
     assert plant["final_v"] == res.final_v.tolist()
 

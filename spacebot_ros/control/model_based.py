@@ -114,7 +114,9 @@ def direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, 
     if not ratio > 1.0:  # also NaN: passed through, the plant refuses it
         return tau, 1.0
     s = 1.0 / ratio
-    return tau * s, s
+    # tau * s can exceed the limit by an ulp; the plant node clips (and counts) anything above
+    # it, the in-process plant does not: clip here so both integrate the same torque
+    return np.clip(tau * s, -limit, limit), s
 
 
 @dataclass
