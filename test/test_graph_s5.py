@@ -77,3 +77,17 @@ def test_payload_estimate_is_published_every_step_and_recorded(graph, simulated)
     assert m.mass == last["mass"] and m.inertia == last["inertia"]
     assert list(m.first_moment) == list(last["first_moment"])
     assert abs(m.mass - 20.0) < 1.0
+
+
+def test_analyze_draws_the_estimate_against_the_truth(graph, tmp_path) -> None:
+    from spacebot_ros.analysis.bagread import read_run
+    from spacebot_ros.analysis.payload_figure import read_estimates, truth, write_payload_figure
+
+    assert graph.returncode == 0, graph.explain()
+    run = read_run(graph.bag, (0.0, DURATION), 2000, None)
+    pi, t_cap = truth(run.info)
+    assert t_cap == 0.0 and pi[0] == 20.0 and pi[1] == pytest.approx(20.0 * 1.0)  # 0.25+0.25+0.5
+    est = read_estimates(graph.bag)
+    assert est.shape[1] == 6 and abs(est[-1, 1] - pi[0]) < 1.0  # the mass, near the truth
+    path, notes = write_payload_figure([run], tmp_path)
+    assert path is not None and path.stat().st_size > 10_000, notes

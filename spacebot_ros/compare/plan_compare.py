@@ -61,6 +61,11 @@ class Case:
     label: str
     planner: dict[str, Any] = field(default_factory=dict)
     oracle: bool = False
+    tracker: str = "ct"  # ct: the computed-torque stand-in; s5: scheme S5 (its 1 kHz preset)
+
+
+S5_PRESET = "schemes/s5_model_pso_elm_1khz.yaml"
+"""The S5 row's controller and planner keys (the keys S5 needs from the planner) come from it."""
 
 
 CASES: tuple[Case, ...] = (
@@ -93,6 +98,12 @@ CASES: tuple[Case, ...] = (
         )
         for k, lbl in (("rls", "RLS"), ("forgetting", "forgetting RLS"), ("sw_rls", "SW-RLS"))
     ),
+    Case(
+        "payload_s5",
+        "Eq.(19) + payload, S5 tracker (issue 11)",
+        {"kind": "arns", "reading": "payload", "identifier.kind": "sw_rls"},
+        tracker="s5",
+    ),
 )
 CASE_BY_NAME = {c.name: c for c in CASES}
 
@@ -118,11 +129,32 @@ def build_controller(params: Params, kp: float = CT_KP, kd: float = CT_KD) -> An
     return ComputedTorqueController(params.node("controller"), kp=kp, kd=kd)
 
 
+def s5_overrides(n_joints: int, torque_limit: float | None) -> dict[str, dict[str, Any]]:
+    """Controller section and S5 planner keys of :data:`S5_PRESET` (over default.yaml)."""
+    from spacebot_ros.params import load_params
+    from spacebot_ros.params.controller_schema import CONTROLLER_PARAMS
+
+    cfg = config_dir() if (config_dir() / S5_PRESET).is_file() else Path(__file__).resolve(
+    ).parents[2] / "config"
+    s5 = load_params([cfg / "default.yaml", cfg / S5_PRESET])
+    ctrl = {k: s5.get("controller", k) for k in CONTROLLER_PARAMS}
+    if torque_limit is not None:
+        ctrl["torque_limit"] = [float(torque_limit)] * n_joints
+    keys = ("identifier.window", "estimate.identifier", "estimate.reset_residual",
+            "estimate.min_steps", "reference.ramp_time", "pinv.threshold", "pinv.max_damping")
+    return {"controller": ctrl, "planner": {k: s5.get("planner", k) for k in keys}}
+
+
 def run_case(job: dict[str, Any]) -> dict[str, Any]:
     """Worker: run one (scenario, case) and return its table row (picklable)."""
     params: Params = job["params"]
     planner = build_planner(params, job["oracle"])
-    controller = build_controller(params, job["kp"], job["kd"])
+    if job.get("tracker") == "s5":
+        from spacebot_ros.control.model_based import ModelBasedController
+
+        controller = ModelBasedController(params.node("controller"))
+    else:
+        controller = build_controller(params, job["kp"], job["kd"])
     sim = recording_simulator(params, planner, controller, job["diag_every"])
     result = sim.run(job["bag_root"])
     m = result.metrics
@@ -132,6 +164,8 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
         "case": job["case"],
         "label": job["label"],
         "planner": getattr(planner, "label", type(planner).__name__),
+        "tracker": job.get("tracker", "ct"),
+        "k_omega": float(params.node("planner")["k_omega"]),
         "window_s": m["window_s"],
         "omega0_mean_abs_deg_s": om["mean_abs"][0],
         "omega0_rms_deg_s": om["rms"][0],
@@ -317,15 +351,17 @@ def format_table(rows: list[dict[str, Any]], scenarios: Sequence[str]) -> str:
     """Cases down, scenarios across: mean |omega0|, RMS omega0 (deg/s), final attitude drift."""
     by = {(r["scenario"], r["case"]): r for r in rows}
     names = [c.name for c in CASES if any((s, c.name) in by for s in scenarios)]
-    head1 = f"{'case':44s}"
-    head2 = f"{'':44s}"
+    head1 = f"{'case':52s}"
+    head2 = f"{'':52s}"
     for s in scenarios:
         win = next((by[(s, n)]["window_s"] for n in names if (s, n) in by), [math.nan] * 2)
         head1 += f" | {s + f' ({win[0]:g}-{win[1]:g} s)':^42s}"
         head2 += f" | {'mean w0':>9s} {'mean|w0|':>9s} {'rms w0':>9s} {'drift':>11s}"
     lines = [head1, head2 + "", "-" * len(head2)]
     for n in names:
-        line = f"{CASE_BY_NAME[n].label:44s}"
+        k = next((by[(s, n)].get("k_omega") for s in scenarios if (s, n) in by), None)
+        kw = "" if k is None or CASE_BY_NAME[n].planner.get("kind") != "arns" else f" k_w={k:g}"
+        line = f"{(CASE_BY_NAME[n].label + kw)[:52]:52s}"
         for s in scenarios:
             r = by.get((s, n))
             if r is None:
@@ -604,9 +640,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             n = len(base.shared["robot.links.mass"])
             for name in names:
                 case = CASE_BY_NAME[name]
-                params = base.with_overrides(
-                    case_overrides(scenario, case, extra, args.torque_limit, n)
-                )
+                over = case_overrides(scenario, case, extra, args.torque_limit, n)
+                if case.tracker == "s5":
+                    s5 = s5_overrides(n, args.torque_limit)
+                    over["controller"] = s5["controller"]
+                    over["planner"] = {**over["planner"], **s5["planner"], **extra}
+                params = base.with_overrides(over)
                 jobs.append(
                     {
                         "params": params,
@@ -614,6 +653,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         "case": name,
                         "label": case.label,
                         "oracle": case.oracle,
+                        "tracker": case.tracker,
                         "bag_root": bag_root,
                         "kp": CT_KP,
                         "kd": CT_KD,
