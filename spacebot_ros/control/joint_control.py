@@ -278,9 +278,8 @@ class JointController:
         return z
 
     def _terms(self, beta, q, qd, q_d, qd_d, qdd_d):  # noqa: ANN001, ANN202
-        """The law's lines, once for both paths: (e, ed, r, u_PD, X, h, h beta or None,
-        beta_dot, u_R or None) - u_PD = qdd_r - K r, tau_A = -h beta (Eq. 25), beta_dot of
-        Eq. (26), u_R of Eq. (30); None where the scheme has no such term."""
+        """The law's lines once for both paths: e, ed, r, u_PD = qdd_r - K r, X, h, h beta
+        (Eq. 25), beta_dot (Eq. 26), u_R (Eq. 30); None for a term the scheme lacks."""
         e, ed, r, u_pd, X = self._common(q, qd, q_d, qd_d, qdd_d)
         if self.adaptive:
             hz = self.features.hidden(X.T[:, :, None])  # (n, l, 1)
@@ -306,12 +305,8 @@ class JointController:
         qdd_d: np.ndarray,
         M_ii: np.ndarray,
     ) -> LawEval:
-        """Torque, its parts and the adaptive-law derivative for the given beta (pure).
-
-        The torque is summed from its parts, M u_PD + M u_A + M u_R, so the parts reported add
-        up to it exactly; :meth:`rate` forms M (u_PD + u_A + u_R) instead (one product, the
-        numbers the continuous coupling has always integrated).
-        """
+        """Torque, parts and beta_dot for the given beta (pure); tau = M u_PD + M u_A + M u_R,
+        the parts summed (:meth:`rate` forms M (u_PD + u_A + u_R), as it always has)."""
         e, ed, r, u_pd, X, h, hb, beta_dot, u_r = self._terms(beta, q, qd, q_d, qd_d, qdd_d)
         x = X[:N_INPUTS].T
         u_a = self._zeros if hb is None else np.negative(hb)
