@@ -98,18 +98,12 @@ class StepContext:
     start: LawEval | None = None
 
 
-class AdaptiveController:
-    """Schemes S0 (pd) to S4 (pso_elm) of Section 6, per joint, with torque saturation."""
+class LawWrapper:
+    """What every wrapper of a :class:`JointController` (``self.law``, ``self.last_pso``) shows
+    the loop: the adaptive state, the saturation count, the PsoState diagnostics."""
 
-    def __init__(self, params: Mapping[str, Any]) -> None:
-        self.scheme = scheme_from_params(params)
-        self.n = len(params["robot.links.mass"])
-        self.law = JointController(self.scheme, self.n)
-        self.nominal = RobotModel(RobotParams.from_params(params))
-        self.mii_mode = params["mii"]
-        self.limit = np.asarray(params["torque_limit"], float)
-        self.dt = float(params["run.dt"])
-        self.last_pso = None
+    law: JointController
+    last_pso: Any
 
     @property
     def beta(self) -> np.ndarray:
@@ -137,6 +131,20 @@ class AdaptiveController:
             "adopted_count": pso.adoptions.copy(),
             "iteration": ev.iteration,
         }
+
+
+class AdaptiveController(LawWrapper):
+    """Schemes S0 (pd) to S4 (pso_elm) of Section 6, per joint, with torque saturation."""
+
+    def __init__(self, params: Mapping[str, Any]) -> None:
+        self.scheme = scheme_from_params(params)
+        self.n = len(params["robot.links.mass"])
+        self.law = JointController(self.scheme, self.n)
+        self.nominal = RobotModel(RobotParams.from_params(params))
+        self.mii_mode = params["mii"]
+        self.limit = np.asarray(params["torque_limit"], float)
+        self.dt = float(params["run.dt"])
+        self.last_pso = None
 
     def axis_inertias(self, meas: Measurement) -> np.ndarray:
         """Nominal M_ii at the measured configuration (base pose and joint angles)."""

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from spacebot_ros.control.adaptive import scheme_from_params
+from spacebot_ros.control.adaptive import LawWrapper, scheme_from_params
 from spacebot_ros.control.joint_control import JointController, LawEval
 from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
 from spacebot_ros.dynamics.plant import Measurement
@@ -132,7 +132,7 @@ class S5Context:
     start_sat: np.ndarray | None = None
 
 
-class ModelBasedController:
+class ModelBasedController(LawWrapper):
     """Scheme S5 (module docstring), behind the Controller interface (both couplings)."""
 
     def __init__(self, params: Mapping[str, Any]) -> None:
@@ -168,26 +168,6 @@ class ModelBasedController:
         self.dyn.set_payload(pi)
         self.estimate_used = True
         self.estimate_updates += 1
-
-    @property
-    def beta(self) -> np.ndarray:
-        return self.law.beta
-
-    @property
-    def saturation_count(self) -> int:
-        return self.law.saturation_count
-
-    def diagnostics(self) -> dict[str, Any] | None:
-        """PsoState fields after a step that ran a PSO-ELM iteration (as AdaptiveController)."""
-        ev, pso = self.last_pso, self.law.pso
-        if ev is None or pso is None:
-            return None
-        return {
-            "best_fitness": pso.swarm.gbest_f.copy(),
-            "fitness_in_use": np.where(ev.adopted, ev.score_best, ev.score_in_use),
-            "adopted_count": pso.adoptions.copy(),
-            "iteration": ev.iteration,
-        }
 
     def joint_dynamics(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         q = np.concatenate((meas.base_pose, meas.theta))
