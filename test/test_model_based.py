@@ -95,7 +95,9 @@ def measurement(theta: np.ndarray, theta_dot: np.ndarray) -> Measurement:
 
 
 def test_estimate_gating_and_frozen_adaptation(default_params) -> None:  # noqa: ANN001
-    params = load_params([ROOT / "config" / "default.yaml", S5_1KHZ])
+    params = load_params(
+        [ROOT / "config" / "default.yaml", ROOT / "config" / "planner_arns_payload.yaml", S5_1KHZ]
+    )
     ctrl = ModelBasedController(params.node("controller"))
     theta = np.array([0.0, np.pi / 2, 0.0, -np.pi / 2])
     est = {"mass": 20.0, "first_moment": [25.0, 0.0], "inertia": 36.25, "valid": False}
@@ -130,3 +132,12 @@ def test_s5_closed_loop_stable_over_10_s_with_the_estimate() -> None:
     assert res.metrics["omega0_deg_s"]["mean_abs"][0] < 0.05  # measured 0.003 deg/s
     m_est = sim.planner.payload_estimate()["mass"]
     assert abs(m_est - 20.0) < 1.0, m_est
+
+
+def test_s5_without_the_arns_planner_is_refused() -> None:
+    """The controller node waits for the planner's PayloadEstimate: a planner that sends none
+    is bad input, named before anything starts."""
+    from spacebot_ros.params import ConfigError
+
+    with pytest.raises(ConfigError, match="s5_model_pso_elm.*planner.kind = 'hold'"):
+        load_params([ROOT / "config" / "default.yaml", S5_1KHZ])

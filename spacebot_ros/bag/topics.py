@@ -87,9 +87,9 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
         viewer_only=True,
     ),
     # The planner's payload estimate for the identified-model controller (S5): one per step
-    # from every planner (valid = false when it identifies no payload).
+    # from a planner that offers it (arns; valid = false when it identifies no payload).
     "payload_estimate": TopicSpec(
-        "/spacebot/payload_estimate", "spacebot_msgs/msg/PayloadEstimate"
+        "/spacebot/payload_estimate", "spacebot_msgs/msg/PayloadEstimate", per_step=False
     ),
     "diagnostics": TopicSpec(
         "/diagnostics",

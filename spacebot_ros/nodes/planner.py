@@ -70,8 +70,9 @@ class PlannerNode(GraphNode):
         self.ref_pub = ctx.publisher("reference", JointTrajectory)
         self.ident_type = IdentifierState
         self.ident_pub = ctx.publisher("identifier_state", IdentifierState)
-        # every step, from every planner: an S5 controller pairs it with the state in lockstep
-        self.estimate = getattr(self.planner, "payload_estimate", lambda: None)
+        # every step from a planner that offers it (arns): an S5 controller pairs it with the
+        # state in lockstep. Others publish none (no load on runs that do not use it).
+        self.estimate = getattr(self.planner, "payload_estimate", None)
         self.est_msg = PayloadEstimate()
         self.est_pub = ctx.publisher("payload_estimate", PayloadEstimate)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
@@ -89,7 +90,8 @@ class PlannerNode(GraphNode):
         self.ref_pub.publish(
             self.codecs.reference.encode(t_ns, np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d)))
         )
-        self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, self.estimate()))
+        if self.estimate is not None:
+            self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, self.estimate()))
         self.state.timed(time.perf_counter() - t0)
         self.t_ns = t_ns
         self.ctx.count_cpu()

@@ -321,6 +321,12 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
             f"{src('controller', 'pso.window')}: controller.pso.window = {ctrl['pso.window']!r}:"
             f" must exceed adaptive.hidden_nodes ({ctrl['adaptive.hidden_nodes']}), or every "
             "candidate fits the window exactly; allowed: an integer > hidden_nodes")
+    if ctrl["scheme"] == "s5_model_pso_elm" and values["planner"]["kind"] != "arns":
+        # the controller node waits for the planner's PayloadEstimate of each state (lockstep)
+        problems.append(
+            f"{src('controller', 'scheme')}: controller.scheme = 's5_model_pso_elm' takes the "
+            f"planner's payload estimate, but planner.kind = {values['planner']['kind']!r} "
+            "publishes none; allowed: planner.kind 'arns' (reading 'payload' to identify it)")
     plant = values["plant"]
     if plant["payload.mode"] == "capture" and plant["payload.capture_time"] >= shared[
             "run.duration"]:
