@@ -247,11 +247,15 @@ def test_realtime_run_reports_rate_latency_and_stale_steps(realtime):
         if m.status[0].name == "spacebot/plant"
     ]
     assert len(plant_diags) >= 2  # one per simulated second, and the final one
-    values = {kv.key: kv.value for kv in plant_diags[0].values}
-    assert float(values["window_steps"]) == 1000
+    # The windows partition the run: one per simulated second, cut short wherever a watchdog
+    # trip was reported at once (a loaded machine without real-time priority may trip it).
+    diags = [{kv.key: kv.value for kv in d.values} for d in plant_diags]
+    windows = [int(float(v["window_steps"])) for v in diags]
+    assert sum(windows) == STEPS and max(windows) <= 1000, windows
+    values = next(v for v in diags if int(float(v["window_steps"])) >= 2)
     assert 100.0 < float(values["window_rate_hz"]) < 1100.0
     assert 0.0 < float(values["window_latency_p50_ms"]) <= float(values["window_latency_p99_ms"])
-    assert 0 <= int(values["stale_steps_total"]) <= 1000
+    assert 0 <= int(diags[-1]["stale_steps_total"]) <= STEPS
 
 
 # ---------------------------------------------------------------------- interface package

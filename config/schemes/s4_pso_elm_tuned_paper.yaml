@@ -9,7 +9,7 @@
 # K = 500 (Table 2). run.coupling continuous: the law and beta are evaluated at every RK4
 # stage. RK4 is stable while K * lambda_max * dt / substeps <= 2.785, lambda_max =
 # max eig(M_true^-1 diag(M_ii)) over the run: 2.7 with the effective M_ii on the paper
-# scenario (docs/method_controller.md, K study), i.e. 1.35 / substeps; 2 substeps give a
+# scenario (docs/method.md §4.4, the K study), i.e. 1.35 / substeps; 2 substeps give a
 # factor 4 margin. (With mii: diagonal lambda_max reaches 41: it needs >= 8, use 10.)
 /**:
   ros__parameters:
@@ -25,13 +25,13 @@ plant:
 controller:
   ros__parameters:
     scheme: s4_pso_elm
-    # M_ii from the nominal model: 1 / (M_nom^-1)_ii (spec section 5)
+    # M_ii from the nominal model: 1 / (M_nom^-1)_ii (docs/method.md §4.2)
     mii: diagonal
     gains:
       K: [500.0, 500.0, 500.0, 500.0]
       Lambda: [20.0, 20.0, 20.0, 20.0]
     # the planner's low-passed qdd_d (planner qdd.mode: filtered) is fed forward and into
-    # the network input; with qdd.mode raw this must be false (spec section 4 pitfall)
+    # the network input; with qdd.mode raw this must be false (docs/method.md §3.3, the q̈_d pitfall)
     use_qdd_d: true
     # N m; only the first ~0.1 s (qdot_d(0) != thetadot(0)) reaches it on the paper scenario
     torque_limit: [500.0, 500.0, 500.0, 500.0]
@@ -39,7 +39,7 @@ controller:
     adaptive:
       hidden_nodes: 60
       # inputs divided by (2 rad/s^2, 1 rad/s, pi rad, 0.01 rad, 0.05 rad/s): with the paper's
-      # raw inputs the features cannot see e (docs/method_controller.md)
+      # raw inputs the features cannot see e (docs/method.md §4.3)
       input_scaling: scaled
       gamma: 100.0
       # sigma-modification: without it the four per-joint laws, coupled through the arm,
