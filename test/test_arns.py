@@ -13,6 +13,7 @@ import pytest
 from spacebot_ros import msg_schemas
 from spacebot_ros.bag import encode
 from spacebot_ros.compare import plan_compare as pc
+from spacebot_ros.compare import plan_recording
 from spacebot_ros.control.tracking import ComputedTorqueController
 from spacebot_ros.dynamics.plant import Plant
 from spacebot_ros.factory import make_planner
@@ -88,11 +89,12 @@ def test_diagnostics_serialize_as_identifier_state_and_fast_encoder_matches_rosb
         n_samples=int(diag["n_samples"]),
     )
     want = encode.TYPESTORE.serialize_cdr(msg, IDENT)
-    fast = pc.IdentifierStateEncoder(*pc.layout_key(diag))(123_456_789, diag)
+    encoder = plan_recording.IdentifierStateEncoder(*plan_recording.layout_key(diag))
+    fast = encoder(123_456_789, diag)
     assert fast == want
 
 
-IDENT = pc.IDENTIFIER_TYPE
+IDENT = plan_recording.IDENTIFIER_TYPE
 
 
 def test_planner_section_refuses_an_unknown_reading():
@@ -204,10 +206,10 @@ def test_plan_compare_writes_a_bag_per_case_with_identifier_state_and_a_json_tab
     bag = Path(table["rows"][1]["bag"])
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-        conn = [c for c in reader.connections if c.topic == pc.IDENTIFIER_TOPIC]
+        conn = [c for c in reader.connections if c.topic == plan_recording.IDENTIFIER_TOPIC]
         last = None
         for c, _, raw in reader.messages(connections=conn):
             last = reader.deserialize(raw, c.msgtype)
-    assert counts[pc.IDENTIFIER_TOPIC] == counts["/spacebot/reference"] == 200
+    assert counts[plan_recording.IDENTIFIER_TOPIC] == counts["/spacebot/reference"] == 200
     assert last.reading == "theta" and last.kind == "sw_rls" and last.n_samples == 200
     assert len(last.theta_hat) == last.rows == 5

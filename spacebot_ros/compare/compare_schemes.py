@@ -11,7 +11,7 @@ scenario in the in-process simulator, in both settings:
 Each run writes one bag under ``--bag-root`` and gives the paper's Tables 3-6 (5-40 s): mean and
 mean-square (RMS) of each joint's tracking error in degrees, mean and mean-square of the
 spacecraft angular velocity in deg/s. The tables are printed per setting with the paper's values
-beside ours (spec section 9) and saved as CSV and JSON, with the paper's qualitative claims
+beside ours (Tables 3-6) and saved as CSV and JSON, with the paper's qualitative claims
 evaluated from the numbers. Runs go through a process pool of at most 2.
 
 The scenario is whatever the parameter files say: ``--scenario FILE`` (repeatable), else

@@ -1,6 +1,6 @@
 """``spacebot plan-compare``: the reactionless planners side by side on both scenarios (issue 3).
 
-Cases (spec section 4): the arm held still; open-loop RNS (Eq. 13) on the nominal model and on
+Cases (docs/method.md §3.8): the arm held still; open-loop RNS (Eq. 13) on the nominal model and on
 the true model (the ORACLE, handed the plant's payload in code, for comparison only); the
 Eq. (19) feedback form on the nominal model; Eq. (19) with the paper's ``theta`` reading and with
 the ``payload`` reading, each with RLS, forgetting RLS and SW-RLS. Scenarios: ``paper`` (the
@@ -21,7 +21,6 @@ import argparse
 import copy
 import json
 import math
-import struct
 import sys
 import time
 from collections.abc import Sequence
@@ -30,8 +29,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from spacebot_ros.compare.identifiability import format_identifiability, identifiability
+from spacebot_ros.compare.plan_recording import recording_simulator
+from spacebot_ros.compare.stand_in import (
+    CT_KD,
+    CT_KP,
+    DEFAULT_TORQUE_LIMIT,
+    build_controller,
+    build_planner,
+)
 from spacebot_ros.params import ConfigError, Params
 from spacebot_ros.params.schema import SHARED
 from spacebot_ros.paths import config_dir
@@ -45,13 +51,6 @@ SCENARIOS = ("paper", "capture")
 # Tables 5 and 6 of the paper (5-40 s), deg/s: mean and "mean square" of omega0 per scheme.
 PAPER_TABLE5_MEAN = {"RBF": -0.217, "ELM": -0.191, "robust ELM": -0.187, "proposed": -0.172}
 PAPER_TABLE6_MS = {"RBF": 0.402, "ELM": 0.381, "robust ELM": 0.392, "proposed": 0.378}
-
-# The stand-in controller's gains: computed torque with the paper's K = 250 (the 1 kHz preset of
-# spec section 5) and Lambda = 2 written as a PD, kd = K + Lambda, kp = K Lambda.
-CT_KP = 500.0
-CT_KD = 252.0
-DEFAULT_TORQUE_LIMIT = 1000.0
-
 
 @dataclass(frozen=True)
 class Case:
@@ -109,26 +108,6 @@ CASE_BY_NAME = {c.name: c for c in CASES}
 
 
 # --------------------------------------------------------------------------- one run
-def build_planner(params: Params, oracle: bool) -> Any:
-    """The planner of a case; only the oracle is handed the plant's payload (and capture time)."""
-    from spacebot_ros.dynamics.model import PayloadParams
-    from spacebot_ros.factory import make_planner
-    from spacebot_ros.planning.rns import RnsPlanner
-
-    node = params.node("planner")
-    if not oracle:
-        return make_planner(node)
-    plant = params.node("plant")
-    capture = plant["payload.capture_time"] if plant["payload.mode"] == "capture" else None
-    return RnsPlanner(node, PayloadParams.from_params(plant), capture_time=capture)
-
-
-def build_controller(params: Params, kp: float = CT_KP, kd: float = CT_KD) -> Any:
-    from spacebot_ros.control.tracking import ComputedTorqueController
-
-    return ComputedTorqueController(params.node("controller"), kp=kp, kd=kd)
-
-
 def s5_overrides(n_joints: int, torque_limit: float | None) -> dict[str, dict[str, Any]]:
     """Controller section and S5 planner keys of :data:`S5_PRESET` (over default.yaml)."""
     from spacebot_ros.params import load_params
@@ -178,119 +157,6 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
         "bag": None if result.bag is None else str(result.bag),
         "wall_time_s": result.wall_time,
     }
-
-
-# --------------------------------------------------------------------------- Fig. 7 recording
-IDENTIFIER_TOPIC = "/spacebot/identifier_state"
-IDENTIFIER_TYPE = "spacebot_msgs/msg/IdentifierState"
-
-
-class IdentifierStateEncoder:
-    """Fast CDR of spacebot_msgs/IdentifierState for a fixed layout (per run), ~2 us a message.
-
-    rosbags serializes one in ~120 us, too slow for 1 kHz; as ``bag.encode.TemplateEncoder``
-    does for the standard topics, serialize once with sentinels and patch the float64 fields,
-    the stamp and n_samples (a uint64) at their offsets.
-    """
-
-    _N_SENTINEL = 0x0123456789ABCDEF
-
-    def __init__(
-        self, kind: str, reading: str, n_theta: int, rows: int, cols: int, n_eps1: int, n_eps2: int
-    ) -> None:
-        from spacebot_ros.bag import encode
-
-        self.sizes = (n_theta, n_eps1, n_eps2)
-        store = encode.TYPESTORE
-        msg_cls = store.types[IDENTIFIER_TYPE]
-
-        def build(sec: int, nsec: int, v: np.ndarray) -> bytes:
-            a, b = n_theta, n_theta + n_eps1
-            msg = msg_cls(
-                header=encode.header(sec * 1_000_000_000 + nsec),
-                kind=kind,
-                reading=reading,
-                theta_hat=np.asarray(v[:a]),
-                rows=rows,
-                cols=cols,
-                eps1=np.asarray(v[a:b]),
-                eps2=np.asarray(v[b:-1]),
-                trace_pn=float(v[-1]),
-                n_samples=self._N_SENTINEL,
-            )
-            return store.serialize_cdr(msg, IDENTIFIER_TYPE)
-
-        self.template = encode.TemplateEncoder(build, n_theta + n_eps1 + n_eps2 + 1)
-        self.n_at = self.template.template.find(struct.pack("<Q", self._N_SENTINEL))
-        if self.n_at < 0:
-            raise ValueError("n_samples sentinel not found in the IdentifierState template")
-
-    def __call__(self, t_ns: int, diag: dict[str, Any]) -> bytes:
-        values = np.concatenate(
-            (
-                np.ravel(diag["theta_hat"]),
-                np.ravel(diag["eps1"]),
-                np.ravel(diag["eps2"]),
-                [float(diag["trace_pn"])],
-            )
-        )
-        buf = bytearray(self.template(t_ns, values))
-        struct.pack_into("<Q", buf, self.n_at, int(diag["n_samples"]))
-        return bytes(buf)
-
-
-def layout_key(diag: dict[str, Any]) -> tuple[Any, ...]:
-    return (
-        diag["kind"],
-        diag["reading"],
-        int(np.size(diag["theta_hat"])),
-        int(diag["rows"]),
-        int(diag["cols"]),
-        len(diag["eps1"]),
-        len(diag["eps2"]),
-    )
-
-
-def recording_simulator(params: Params, planner: Any, controller: Any, diag_every: int) -> Any:
-    """A Simulator that also records the planner's ``diagnostics()`` as IdentifierState.
-
-    Until the simulator records planner internals itself (then this adds nothing): it is the
-    in-process counterpart of what the planner node will publish.
-    """
-    from spacebot_ros import msg_schemas
-    from spacebot_ros.bag import encode, topics
-    from spacebot_ros.sim.simulator import Simulator
-
-    already = any(spec.msgtype == IDENTIFIER_TYPE for spec in topics.TOPICS.values())
-    spec = getattr(topics, "GRAPH_TOPICS", {}).get("identifier_state") or topics.TopicSpec(
-        IDENTIFIER_TOPIC, IDENTIFIER_TYPE
-    )
-    if already or diag_every <= 0 or not hasattr(planner, "diagnostics"):
-        return Simulator(params, planner, controller)
-    if IDENTIFIER_TYPE not in encode.TYPESTORE.types:
-        msg_schemas.register_types(encode.TYPESTORE)
-
-    class _Recording(Simulator):
-        def _open_bag(self, bag_root: str | Path):  # noqa: ANN202 - base class signature
-            bag = super()._open_bag(bag_root)
-            bag.add_topic(spec)
-            self._id_encoders: dict[tuple[Any, ...], IdentifierStateEncoder] = {}
-            self._id_count = 0
-            return bag
-
-        def _record(self, bag, t_ns, meas, ref, tau, mom) -> None:  # noqa: ANN001
-            super()._record(bag, t_ns, meas, ref, tau, mom)
-            self._id_count += 1
-            if (self._id_count - 1) % diag_every:
-                return
-            diag = self.planner.diagnostics()
-            key = layout_key(diag)
-            enc = self._id_encoders.get(key)
-            if enc is None:
-                enc = self._id_encoders[key] = IdentifierStateEncoder(*key)
-            bag.write(spec.name, t_ns, enc(t_ns, diag))
-
-    return _Recording(params, planner, controller)
 
 
 # --------------------------------------------------------------------------- parameters
@@ -402,122 +268,6 @@ def format_details(rows: list[dict[str, Any]]) -> str:
             f"{r['wall_time_s']:6.1f}  {r['bag'] or '-'}"
         )
     return "\n".join(out)
-
-
-# --------------------------------------------------------------------------- identifiability
-def identifiability(
-    params: Params,
-    window: int | None = None,
-    torque_limit: float | None = DEFAULT_TORQUE_LIMIT,
-    times: Sequence[float] = (2.0, 5.0, 10.0, 20.0, 30.0, 40.0),
-) -> list[dict[str, Any]]:
-    """Why Theta = [c; a] of ``omega0 = c - a^T thetadot`` is poorly identifiable in closed loop.
-
-    Runs the paper scenario with Eq. (19) + theta reading + SW-RLS, and feeds the same samples
-    to shadow RLS and forgetting identifiers (not in the loop). At ``times`` it reports the
-    spectrum of the SW-RLS window's data information matrix sum(psi psi^T), the angle between
-    its weakest direction and the true Theta (from the true model: analysis only), the relative
-    error of Theta-hat, the window's residual RMS against the RMS of omega0 itself (Theta-hat
-    fits the data), and |a-hat| / |a| of each identifier.
-    """
-    from spacebot_ros.dynamics.model import PayloadParams, RobotParams
-    from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia
-    from spacebot_ros.dynamics.plant import Plant
-    from spacebot_ros.identification.theta import ThetaIdentifier, identifier_options
-    from spacebot_ros.planning.arns import ArnsPlanner
-    from spacebot_ros.planning.rns import measured_q
-
-    over: dict[str, Any] = {"kind": "arns", "reading": "theta", "identifier.kind": "sw_rls"}
-    if window is not None:
-        over["identifier.window"] = window
-    sections: dict[str, dict[str, Any]] = {"planner": over}
-    if torque_limit is not None:
-        n = len(params.shared["robot.links.mass"])
-        sections["controller"] = {"torque_limit": [float(torque_limit)] * n}
-    params = params.with_overrides(sections)
-    node = params.node("planner")
-    plant = Plant(params.node("plant"))
-    planner = ArnsPlanner(node)
-    controller = build_controller(params)
-    robot = RobotParams.from_params(params.shared)
-    mmap = MomentumMap(robot)
-    truth = PayloadInertia.from_payload_params(
-        robot, PayloadParams.from_params(params.node("plant"))
-    )
-    opts = identifier_options(node)
-    shadows: dict[str, ThetaIdentifier] = {}
-    dt = float(params.shared["run.dt"])
-    marks = {int(round(t / dt)) - 1 for t in times}
-    steps = int(round(min(max(times), params.shared["run.duration"]) / dt))
-    meas = plant.measure()
-    out: list[dict[str, Any]] = []
-    for k in range(steps):
-        ref = planner.step(meas)
-        if not shadows:
-            prior = planner.theta_id.ident.theta0[:, 0]
-            shadows = {
-                kind: ThetaIdentifier(kind, robot.n_joints, prior, **opts)
-                for kind in ("rls", "forgetting")
-            }
-        for sh in shadows.values():
-            sh.update(meas.theta_dot, meas.omega0)
-        if k in marks:
-            a_true = mmap.rows(measured_q(meas), truth).a
-            theta_true = np.r_[meas.omega0 + float(a_true @ meas.theta_dot), a_true]
-            st = planner.theta_id.ident.state()
-            psi_w, phi_w = st["buf_psi"][: st["n_window"]], st["buf_phi"][: st["n_window"]]
-            w, vecs = np.linalg.eigh(psi_w.T @ psi_w)
-            est = planner.theta_id.estimate
-            resid = phi_w[:, 0] - psi_w @ est
-            a_norm = float(np.linalg.norm(a_true))
-            out.append(
-                {
-                    "t": meas.t,
-                    "info_eigenvalues": w.tolist(),
-                    "cos_weakest_true": float(
-                        abs(vecs[:, 0] @ theta_true) / np.linalg.norm(theta_true)
-                    ),
-                    "theta_rel_error": float(
-                        np.linalg.norm(est - theta_true) / np.linalg.norm(theta_true)
-                    ),
-                    "a_rel_error": float(np.linalg.norm(est[1:] - a_true) / a_norm),
-                    "fit_rms": float(np.sqrt(np.mean(resid**2))),
-                    "omega0_rms": float(np.sqrt(np.mean(phi_w[:, 0] ** 2))),
-                    "a_ratio": {
-                        "sw_rls": float(np.linalg.norm(est[1:]) / a_norm),
-                        **{
-                            kind: float(np.linalg.norm(sh.estimate[1:]) / a_norm)
-                            for kind, sh in shadows.items()
-                        },
-                    },
-                }
-            )
-        meas = plant.step(controller.step(meas, ref).tau)
-    return out
-
-
-def format_identifiability(rows: list[dict[str, Any]]) -> str:
-    """The identifiability report as a table."""
-    lines = [
-        "theta reading, SW-RLS in the loop (shadow RLS / forgetting fed the same samples)",
-        f"{'t s':>5s} | {'eig of window sum(psi psi^T), ascending':44s} | {'cos':>5s} | "
-        f"{'dTh/Th':>7s} {'da/a':>6s} | {'fit rms':>8s} {'w0 rms':>8s} | "
-        f"{'|a^|/|a|: sw':>12s} {'rls':>6s} {'fgt':>6s}",
-    ]
-    for r in rows:
-        eig = " ".join(f"{x:8.1e}" for x in r["info_eigenvalues"])
-        ar = r["a_ratio"]
-        lines.append(
-            f"{r['t']:5.1f} | {eig:44s} | {r['cos_weakest_true']:5.3f} | "
-            f"{r['theta_rel_error']:7.2f} {r['a_rel_error']:6.2f} | "
-            f"{r['fit_rms']:8.1e} {r['omega0_rms']:8.1e} | {ar['sw_rls']:12.2f} "
-            f"{ar['rls']:6.2f} {ar['forgetting']:6.2f}"
-        )
-    lines.append(
-        "cos: |cos| of the angle between the weakest eigenvector and the true "
-        "Theta = [c; a]; rms in rad/s"
-    )
-    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------- command line
