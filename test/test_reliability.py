@@ -267,7 +267,10 @@ def test_nan_torques_from_a_foreign_publisher_are_refused_and_the_state_stays_fi
     plant = json.loads((tmp_path / "result.json").read_text())["reports"]["plant"]
     faults = plant["faults"]
     assert sent[0] > 100
-    assert 0.5 * sent[0] <= faults["rejected_torques"] <= sent[0], (faults, sent[0])
+    # Every bad torque the plant took was refused. How many it took depends on the load: its
+    # torque subscription keeps the latest sample only, so a real command arriving right after
+    # a bad one replaces it before the plant reads it.
+    assert 0 < faults["rejected_torques"] <= sent[0], (faults, sent[0])
     assert faults["watchdog_trips"] == 0
     assert np.all(np.isfinite(plant["final_q"])) and np.all(np.isfinite(plant["final_v"]))
     msgs = [deserialize_message(raw, JointState) for raw in states]

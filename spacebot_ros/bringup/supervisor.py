@@ -283,7 +283,12 @@ class Bringup:
         elif viewer is not None:
             loop = [*loop, "viewer"]
         if rec is not None and complete and not self.interrupted:
-            rec.send(f"drain {steps}")
+            if viewer is not None:  # the markers of the states 0, every, 2 every, ... < steps
+                from spacebot_ros.bringup.report import viewer_every
+
+                rec.send(f"drain {steps} {-(-steps // viewer_every(self))}")
+            else:
+                rec.send(f"drain {steps}")
             self._wait_done(
                 ["recorder"], float(self.params.values["recorder"]["drain_timeout"]) + 30.0
             )

@@ -134,6 +134,7 @@ class RecorderNode(GraphNode):
         self.last_t_ns = 0
         self.unstamped = 0
         self.drain_steps: int | None = None
+        self.drain_markers = 0
         self.drain_reported = self.drain_progress = 0.0
         self.drain_have = -1
         self.drain_timer = None
@@ -200,8 +201,11 @@ class RecorderNode(GraphNode):
 
     # ------------------------------------------------------------------------ draining
     def on_command(self, words: list[str]) -> None:
-        if words[0] == "drain" and len(words) == 2:
+        if words[0] == "drain" and len(words) in (2, 3):
             self.drain_steps = int(words[1])
+            # with a viewer: how many MarkerArrays its due states make (not per-step topics,
+            # so the per-step counts alone would let the bag close before the last one)
+            self.drain_markers = int(words[2]) if len(words) == 3 else 0
             self.drain_reported = self.drain_progress = time.monotonic()
             self.drain_have = -1
             self.drain_timer = self.ctx.steady_timer(0.05, self.check_drained)
@@ -221,6 +225,8 @@ class RecorderNode(GraphNode):
         now = time.monotonic()
         want = self.drain_steps or 0
         have = sum(min(self.counts[k], want) for k in self.drain_keys())
+        markers = min(self.counts.get("robot_markers", 0), self.drain_markers)
+        have += markers
         if have > self.drain_have:  # progress on the per-step topics (not just diagnostics)
             self.drain_have, self.drain_progress = have, now
         if now - self.drain_reported >= 1.0:  # a sign of life for bringup while draining
@@ -228,7 +234,7 @@ class RecorderNode(GraphNode):
             self.ctx.control.send(
                 "progress", {"draining": self.drain_steps, "counts": dict(self.counts)}
             )
-        complete = have == want * len(self.drain_keys())
+        complete = have == want * len(self.drain_keys()) + self.drain_markers
         if complete and now - self.last_msg >= float(p["drain_quiet_time"]):
             self.drain_timer.cancel()
             self.ctx.finish()
