@@ -22,6 +22,7 @@ setup(
         ("share/" + PACKAGE + "/config", sorted(glob("config/*.yaml"))),
         ("share/" + PACKAGE + "/config/schemes", sorted(glob("config/schemes/*.yaml"))),
         ("share/" + PACKAGE + "/config/foxglove", sorted(glob("config/foxglove/*.json"))),
+        ("share/" + PACKAGE + "/config/sweeps", sorted(glob("config/sweeps/*.yaml"))),
         ("share/" + PACKAGE + "/msg_defs/msg", sorted(glob("msg_defs/msg/*.msg"))),
         ("lib/" + PACKAGE, sorted(glob("launchers/*"))),
     ],

@@ -9,6 +9,7 @@ CONSOLE = {
     "spacebot-analyze": "spacebot_ros.cli:analyze_entry",
     "spacebot-plan-compare": "spacebot_ros.cli:plan_compare_entry",
     "spacebot-compare": "spacebot_ros.cli:compare_entry",
+    "spacebot-sweep": "spacebot_ros.cli:sweep_entry",
     # The node graph (docs/graph.md): the launcher and one process per node.
     "spacebot-bringup": "spacebot_ros.bringup:entry",
     "spacebot-plant": "spacebot_ros.nodes.plant:entry",

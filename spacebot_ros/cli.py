@@ -111,8 +111,16 @@ def animate_main(argv: Sequence[str] | None = None) -> int:
     return animate_cli(argv)
 
 
-COMMANDS = {"sim": sim_main, "analyze": analyze_main, "plan-compare": plan_compare_main,
-            "compare": compare_main, "bag": bag_main, "animate": animate_main}
+def sweep_main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot sweep SPEC --out DIR``: grid / Monte Carlo sweeps on Dask (issue 13)."""
+    from spacebot_ros.sweep.cli import main as sweep_cli
+
+    return sweep_cli(argv)
+
+
+COMMANDS = {"sim": sim_main, "sweep": sweep_main, "analyze": analyze_main,
+            "plan-compare": plan_compare_main, "compare": compare_main, "bag": bag_main,
+            "animate": animate_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -122,6 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
               "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
               "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
+              "  sweep SPEC --out DIR  grid / Monte Carlo sweeps on Dask (spacebot sweep -h)\n"
               "  compare  controller schemes S0-S4, paper and 1 kHz settings (issue 4)\n"
               "  plan-compare  reactionless planners side by side (issue 3)\n"
               "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)\n"
@@ -149,6 +158,10 @@ def plan_compare_entry() -> None:
 
 def compare_entry() -> None:
     _entry(compare_main)
+
+
+def sweep_entry() -> None:
+    _entry(sweep_main)
 
 
 def spacebot_entry() -> None:

@@ -21,7 +21,7 @@ PURE_MODULES = ["interfaces.py", "factory.py", "metrics.py"]
 # room -> rank; a module may import rooms of a lower rank (and its own room) only.
 RANK = {"paths": 0, "msg_schemas": 0, "metrics": 0, "params": 1, "runinfo": 2, "bag": 3,
         "dynamics": 4, "viz": 5, "identification": 5, "interfaces": 6, "planning": 7, "control": 7,
-        "factory": 8, "sim": 9}
+        "factory": 8, "sim": 9, "sweep": 10}
 
 
 def _imports(path: Path) -> set[str]:

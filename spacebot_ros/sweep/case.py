@@ -1,0 +1,117 @@
+"""One sweep case in the in-process simulator, turned into one flat result row.
+
+The simulator is step for step the node graph's lockstep loop, so a sweep needs no DDS. A
+case never fails the sweep: a diverging run (non-finite state or metrics, or |omega0| past
+``DIVERGED_OMEGA``) or a raising one becomes a row with its status and message. The row holds
+every metric of the paper's Tables 3-6 (per-joint mean and RMS tracking error, the spacecraft's
+omega0 statistics), the saturation count, the momentum drift (Eq. 10's conservation check),
+wall time and real-time factor, plus the full metrics as JSON for exact comparison.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import socket
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from spacebot_ros.sweep.spec import Case
+
+STATUS_OK = "ok"
+STATUS_DIVERGED = "diverged"
+STATUS_ERROR = "error"
+DIVERGED_OMEGA = 10.0  # rad/s: a spacecraft spinning this fast has left the paper's regime
+STATS = ("mean", "mean_abs", "rms", "max_abs")
+
+
+class Diverged(RuntimeError):
+    """Raised from the progress hook to stop a run that has left any physical regime."""
+
+
+def _watch(t: float, duration: float, rtf: float, omega: float) -> None:
+    del duration, rtf
+    if not math.isfinite(omega) or abs(omega) > DIVERGED_OMEGA:
+        raise Diverged(f"|omega0| = {omega!r} rad/s at t = {t:.3f} s")
+
+
+def metric_columns(metrics: dict[str, Any], drift: dict[str, float]) -> dict[str, Any]:
+    """The metrics flattened into scalar columns (err_rms_j1 ..., omega0_mean_abs, ...)."""
+    out: dict[str, Any] = {}
+    err = metrics["tracking_error_deg"]
+    for stat in STATS:
+        for i, x in enumerate(err[stat]):
+            out[f"err_{stat}_j{i + 1}"] = float(x)
+        out[f"err_{stat}_max"] = float(max(err[stat])) if err["count"] else math.nan
+    om = metrics["omega0_deg_s"]
+    for stat in STATS:
+        out[f"omega0_{stat}"] = float(om[stat][0])
+    out["window_samples"] = int(err["count"])
+    out["final_alpha_deg"] = float(metrics["final_alpha_deg"])
+    out["alpha_drift_deg"] = float(metrics["alpha_drift_deg"])
+    out["saturated_joint_steps"] = int(metrics["saturated_joint_steps"])
+    for key, value in drift.items():
+        out[f"momentum_drift_{key}"] = float(value)
+    return out
+
+
+def _finite(cols: dict[str, Any]) -> bool:
+    return all(math.isfinite(v) for v in cols.values() if isinstance(v, float))
+
+
+def rerun_command(files: list[str], set_args: list[str]) -> str:
+    """The ``spacebot-sim`` command line that runs one case alone."""
+    parts = ["spacebot-sim"] + [a for f in files for a in ("-p", f)]
+    parts += [a for s in set_args for a in ("--set", s)]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def _base_row(case: Case) -> dict[str, Any]:
+    return {
+        "case_id": case.case_id, "index": case.index, "preset": case.preset,
+        **{f"p:{k}": v for k, v in case.axes.items()},
+        "host": socket.gethostname(), "pid": os.getpid(),
+        "files": json.dumps(list(case.files)), "set_args": json.dumps(case.set_arguments()),
+    }
+
+
+def failed_row(case: Case, message: str) -> dict[str, Any]:
+    """The row of a case whose task itself failed (its workers kept dying on it)."""
+    return {**_base_row(case), "status": STATUS_ERROR, "message": message}
+
+
+def run_case(case: Case, bag_root: str | None = None) -> dict[str, Any]:
+    """Run ``case`` to the end; return its row (never raises for a failing run)."""
+    from spacebot_ros.sim.simulator import Simulator
+
+    row = _base_row(case)
+    start = time.perf_counter()
+    try:
+        sim = Simulator(case.params)
+        duration = sim.steps * sim.dt
+        result = sim.run(bag_root, progress=_watch, progress_every=0.25)
+    except Diverged as exc:
+        row.update(status=STATUS_DIVERGED, message=str(exc))
+    except Exception as exc:  # noqa: BLE001 - a raising case is a row, never a sweep failure
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        row.update(status=STATUS_ERROR, message=f"{type(exc).__name__}: {exc} "
+                   f"({Path(last.filename).name}:{last.lineno})")
+    else:
+        cols = metric_columns(result.metrics, result.momentum_drift)
+        finite = _finite(cols) or cols["window_samples"] == 0
+        row.update(cols)
+        row.update(
+            status=STATUS_OK if finite else STATUS_DIVERGED,
+            message="" if finite else "non-finite metrics",
+            metrics_json=json.dumps({"metrics": result.metrics,
+                                     "momentum_drift": result.momentum_drift}),
+            sim_time_s=duration, bag=str(result.bag) if result.bag else "",
+            sim_wall_time_s=result.wall_time,
+            rtf=result.real_time_factor)
+    row["wall_time_s"] = time.perf_counter() - start
+    row.setdefault("message", "")
+    return row
