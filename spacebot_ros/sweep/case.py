@@ -73,7 +73,8 @@ def rerun_command(files: list[str], set_args: list[str]) -> str:
 def _base_row(case: Case) -> dict[str, Any]:
     return {
         "case_id": case.case_id, "index": case.index, "preset": case.preset,
-        **{f"p:{k}": v for k, v in case.axes.items()},
+        # list values (per-joint gains) as JSON text: one scalar per cell, CSV-safe
+        **{f"p:{k}": json.dumps(v) if isinstance(v, list) else v for k, v in case.axes.items()},
         "host": socket.gethostname(), "pid": os.getpid(),
         "files": json.dumps(list(case.files)), "set_args": json.dumps(case.set_arguments()),
     }

@@ -77,7 +77,8 @@ def local_cluster(workers: int):
     from dask.distributed import LocalCluster
 
     return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        dashboard_address=None, silence_logs=40)
+                        dashboard_address=None, silence_logs=40,
+                        scheduler_kwargs={"dashboard": False})
 
 
 def _task(case: Case, bag_root: str | None) -> dict[str, Any]:

@@ -1,0 +1,193 @@
+"""spacebot sweep (issue 13): Dask sweeps that equal one-by-one runs and lose nothing.
+
+Real parts only: a dask.distributed LocalCluster of worker processes, the in-process simulator,
+pyarrow tables. Every wait is on a condition (a row stored, a worker gone), never on time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("distributed")
+
+from spacebot_ros.params import ConfigError  # noqa: E402
+from spacebot_ros.sweep import cli as sweep_cli  # noqa: E402
+from spacebot_ros.sweep.results import read_rows  # noqa: E402
+from spacebot_ros.sweep.runner import local_cluster, run_sweep  # noqa: E402
+from spacebot_ros.sweep.spec import load_spec, yaml_scalar  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ROOT / "config" / "sweeps" / "quick.yaml"
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client
+
+    cluster = local_cluster(2)
+    cl = Client(cluster)
+    yield cl
+    cl.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def quick_run(client, tmp_path_factory):
+    """quick.yaml on 2 workers: first 3 cases, then the whole spec (resuming), then again."""
+    out = tmp_path_factory.mktemp("quick")
+    spec = load_spec(QUICK)
+    assert len(spec.cases) == 8
+    part = load_spec(QUICK)
+    part.cases = part.cases[:3]
+    first = run_sweep(part, out, client=client, progress=open(os.devnull, "w"))
+    second = run_sweep(spec, out, client=client, progress=open(os.devnull, "w"))
+    third = run_sweep(spec, out, client=client, progress=open(os.devnull, "w"))
+    return spec, out, (first, second, third)
+
+
+def _sim_alone(row: dict, tmp: Path) -> dict:
+    """The case rerun alone by the command the report prints (spacebot-sim, -p, --set)."""
+    out = tmp / f"{row['case_id']}.json"
+    argv = [sys.executable, "-m", "spacebot_ros.cli", "sim", "--no-bag", "-q", "--json", str(out)]
+    argv += [a for f in json.loads(row["files"]) for a in ("-p", f)]
+    argv += [a for s in json.loads(row["set_args"]) for a in ("--set", s)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    subprocess.run(argv, check=True, env=env, capture_output=True, cwd=tmp)
+    return json.loads(out.read_text())
+
+
+def test_two_worker_sweep_equals_each_case_run_alone_with_spacebot_sim(quick_run, tmp_path):
+    spec, out, _ = quick_run
+    rows = read_rows(out)
+    assert sorted(r["case_id"] for r in rows) == sorted(c.case_id for c in spec.cases)
+    assert {r["status"] for r in rows} == {"ok"}
+    assert len({r["pid"] for r in rows}) == 2  # both workers ran cases
+    for row in rows:
+        alone = _sim_alone(row, tmp_path)
+        swept = json.loads(row["metrics_json"])
+        assert swept["metrics"] == alone["metrics"], row["case_id"]
+        assert swept["momentum_drift"] == alone["momentum_drift"], row["case_id"]
+    # The table files hold the same rows.
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(out / "results.parquet").num_rows == 8
+    assert pacsv.read_csv(out / "results.csv").num_rows == 8
+    info = json.loads((out / "sweep.json").read_text())
+    assert info["spec"]["text"] == QUICK.read_text() and info["versions"]["distributed"]
+
+
+def test_rerun_skips_finished_cases(quick_run):
+    _, out, (first, second, third) = quick_run
+    assert (first.ran, first.skipped) == (3, 0)
+    assert (second.ran, second.skipped) == (5, 3)
+    assert (third.ran, third.skipped) == (0, 8)
+    assert len(read_rows(out)) == 8
+
+
+def _write_spec(path: Path, body: dict) -> Path:
+    path.write_text(yaml.safe_dump({"sweep": body}))
+    return path
+
+
+@pytest.mark.parametrize("body, needle", [
+    ({"grid": {"plant:payload.mass": {"values": [10.0, -1.0]}}}, "plant.payload.mass"),
+    ({"grid": {"plant:payload.mas": {"values": [10.0]}}}, "'plant:payload.mas'"),
+    ({"monte_carlo": {"samples": 3, "axes": {"plant:payload.mass": {"gauss": [1.0, 2.0]}}}},
+     "uniform, normal, choice"),
+    ({"presets": [{"name": "x", "files": ["config/no_such.yaml"]}]}, "no such parameter file"),
+])
+def test_bad_spec_is_refused_before_any_worker_starts(tmp_path, monkeypatch, capsys, body,
+                                                      needle):
+    spec = _write_spec(tmp_path / "bad.yaml", {"set": {"run.duration": 1.0}, **body})
+    import spacebot_ros.sweep.runner as runner
+
+    def no_cluster(*a, **k):
+        raise AssertionError("a cluster was started for a bad spec")
+
+    monkeypatch.setattr(runner, "local_cluster", no_cluster)
+    monkeypatch.setattr(runner, "run_sweep", no_cluster)
+    out = tmp_path / "out"
+    assert sweep_cli.main([str(spec), "--out", str(out)]) == sweep_cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert str(spec) in err and needle in err
+    assert "allowed" in err or needle == "no such parameter file"
+    assert not out.exists()
+
+
+def test_diverging_case_is_a_row_with_its_status(client, tmp_path):
+    stiff = [20000.0] * 4  # kd dt / M >> 2: the 1 kHz PD loop is unstable
+    spec = _write_spec(tmp_path / "div.yaml", {
+        "set": {"run.duration": 2.0, "run.metrics_window": [0.5, 2.0],
+                "controller:torque_limit": [1.0e6] * 4},
+        "grid": {"controller:pd.kd": {"values": [[80.0] * 4, stiff]}},
+    })
+    outcome = run_sweep(load_spec(spec), tmp_path / "out", client=client,
+                        progress=open(os.devnull, "w"))
+    assert (outcome.ran, outcome.failed) == (2, 1)
+    rows = {r["p:controller:pd.kd"]: r for r in read_rows(tmp_path / "out")}
+    assert rows[json.dumps([80.0] * 4)]["status"] == "ok"
+    bad = rows[json.dumps(stiff)]
+    assert bad["status"] == "diverged" and bad["message"]  # stopped early, or NaN metrics
+
+
+def test_killing_a_worker_mid_sweep_still_yields_every_row(tmp_path, quick_run):
+    from dask.distributed import Client
+
+    spec = load_spec(QUICK)
+    killed: list[int] = []
+
+    def kill_a_busy_worker(row, client):
+        if killed:
+            return
+        busy = [w for w, keys in client.processing().items() if keys]
+        assert busy, "no case left running after the first row"
+        pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+        os.kill(pid, signal.SIGKILL)
+        killed.append(pid)
+
+    cluster = local_cluster(2)
+    with Client(cluster) as cl:
+        outcome = run_sweep(spec, tmp_path / "out", client=cl, on_row=kill_a_busy_worker,
+                            progress=open(os.devnull, "w"))
+    cluster.close()
+    assert killed and outcome.ran == 8 and outcome.failed == 0
+    rows = read_rows(tmp_path / "out")
+    assert sorted(r["case_id"] for r in rows) == sorted(c.case_id for c in spec.cases)
+    # Same numbers as the undisturbed sweep, case by case.
+    ref = {r["case_id"]: r["metrics_json"] for r in read_rows(quick_run[1])}
+    assert all(r["metrics_json"] == ref[r["case_id"]] for r in rows)
+
+
+def test_spec_expansion_is_seeded_validated_and_prefix_stable(tmp_path):
+    body = {"set": {"run.duration": 1.0}, "monte_carlo": {"samples": 5, "seed": 3, "axes": {
+        "plant:payload.mass": {"uniform": [5.0, 50.0]},
+        "plant:payload.inertia": {"uniform": [0.5, 1.5], "relative": True},
+        "plant:disturbance.seed": {"uniform": [1, 10]},
+        "controller:seed": {"choice": [0, 1]}}}}
+    five = load_spec(_write_spec(tmp_path / "a.yaml", body))
+    body["monte_carlo"]["samples"] = 9
+    nine = load_spec(_write_spec(tmp_path / "b.yaml", body))
+    assert [c.case_id for c in nine.cases[:5]] == [c.case_id for c in five.cases]
+    for c in nine.cases:
+        assert 5.0 <= c.axes["plant:payload.mass"] <= 50.0
+        assert 2.5 <= c.params.get("plant", "payload.inertia") <= 7.5  # x the 5.0 default
+        assert isinstance(c.axes["plant:disturbance.seed"], int)
+    with pytest.raises(ConfigError) as exc:
+        body["monte_carlo"]["axes"]["plant:payload.mass"] = {"uniform": [-10.0, 5.0]}
+        load_spec(_write_spec(tmp_path / "c.yaml", body))
+    assert "plant.payload.mass" in str(exc.value) and "allowed" in str(exc.value)
+
+
+@pytest.mark.parametrize("value", [1e-05, 0.1, 3.0, -2.5e300, 7, True, [1.0, 2e-07], "a:b"])
+def test_set_values_read_back_identically(value):
+    assert yaml.safe_load(yaml_scalar(value)) == value
+    assert type(yaml.safe_load(yaml_scalar(value))) is type(value)
