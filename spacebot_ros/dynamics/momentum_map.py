@@ -203,21 +203,24 @@ class MomentumMap:
         ag, com_nom, pos, rot, jw = self._kinematics(q)
         p_nom = ag[:2] @ v
         l_nom = float(ag[2] @ v) + float(com_nom[0] * p_nom[1] - com_nom[1] * p_nom[0])
-        vn = jw[:2] @ v  # velocity of joint n's origin
+        vx, vy = (jw[:2] @ v).tolist()  # velocity of joint n's origin
         om = float(jw[2] @ v)  # angular velocity of link n
-        e1, e2 = rot[:, 0], rot[:, 1]
-        y = np.empty((3, 4))
+        # Python floats from here: the same IEEE double operations as the numpy scalars they
+        # replace (bit-identical), without a small array per term.
+        (r11, r12), (r21, r22) = rot.tolist()  # columns e1 = (r11, r21), e2 = (r12, r22)
+        px, py = pos.tolist()
         # P = m v_n + omega (-(Rh)_y, (Rh)_x) and Rh = h_x e1 + h_y e2.
-        y[:2, 0] = vn
-        y[:2, 1] = om * np.array([-e1[1], e1[0]])
-        y[:2, 2] = om * np.array([-e2[1], e2[0]])
-        y[:2, 3] = 0.0
-        # L_origin = p_n x P + (Rh) x v_n + J omega.
-        cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
-        y[2, 0] = cross(pos, vn)
-        y[2, 1] = cross(pos, y[:2, 1]) + cross(e1, vn)
-        y[2, 2] = cross(pos, y[:2, 2]) + cross(e2, vn)
-        y[2, 3] = om
+        y10, y11 = om * -r21, om * r11
+        y20, y21 = om * -r22, om * r12
+        # L_origin = p_n x P + (Rh) x v_n + J omega  (a x b = a_x b_y - a_y b_x).
+        y = np.array((
+            (vx, y10, y20, 0.0),
+            (vy, y11, y21, 0.0),
+            (px * vy - py * vx,
+             (px * y11 - py * y10) + (r11 * vy - r21 * vx),
+             (px * y21 - py * y20) + (r12 * vy - r22 * vx),
+             om),
+        ))
         return y, p_nom, l_nom
 
 

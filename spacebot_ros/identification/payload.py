@@ -63,6 +63,9 @@ class PayloadIdentifier:
         self.eps1 = np.zeros(ROWS_PER_STEP)
         self.eps2 = np.zeros(ROWS_PER_STEP)
         self.n_steps = 0
+        self._psi = np.zeros((ROWS_PER_STEP, N_PARAMS))
+        self._psi[0, 4] = self._psi[1, 5] = self._psi[2, 6] = 1.0
+        self._phi = np.zeros(ROWS_PER_STEP)
 
     def _build(self, p_nom: np.ndarray, l_nom: float) -> Identifier:
         theta0 = np.r_[0.0, 0.0, 0.0, 0.0, p_nom, l_nom]
@@ -81,12 +84,10 @@ class PayloadIdentifier:
         y, p_nom, l_nom = self.mmap.payload_regressor(q, v)
         if self.ident is None:
             self.ident = self._build(p_nom, l_nom)
-        psi, phi = self.regression(y, p_nom, l_nom)
-        ident = self.ident
-        for i in range(ROWS_PER_STEP):
-            ident.update(psi[i], phi[i : i + 1])
-            self.eps1[i] = ident.eps1[0]
-            self.eps2[i] = ident.eps2[0]
+        psi, phi = self._psi, self._phi  # the same rows as ``regression``, in place
+        np.negative(y, out=psi[:, :4])
+        phi[0], phi[1], phi[2] = p_nom[0], p_nom[1], l_nom
+        self.ident.update_rows(psi, phi, self.eps1, self.eps2)
         self.n_steps += 1
         return self.estimate
 

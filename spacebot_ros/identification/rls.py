@@ -131,6 +131,22 @@ class Identifier(abc.ABC):
         self._n += 1
         return self._theta.copy()
 
+    def update_rows(self, psi_rows: FloatArray, phi: FloatArray,
+                    eps1: FloatArray, eps2: FloatArray) -> None:
+        """Feed rows ``psi_rows[i]`` (r, p) with scalar observations ``phi[i]`` (r,) one after
+        another, exactly as r calls of ``update`` would (single-output identifiers only), and
+        store each row's eps1 / eps2 in ``eps1[i]`` / ``eps2[i]``. The caller passes float64
+        arrays of the right shapes; one finiteness test covers all rows, so a bad row is refused
+        before any is absorbed. No estimate copy is made (the payload reading's fast path).
+        """
+        if not math.isfinite(float(psi_rows.sum()) + float(phi.sum())):
+            raise ValueError("psi and phi must be finite")
+        for i in range(psi_rows.shape[0]):
+            self._step(psi_rows[i], phi[i : i + 1])
+            self._n += 1
+            eps1[i] = self._eps1[0]
+            eps2[i] = self._eps2[0]
+
     def reset(self) -> None:
         """Forget all data: ``Theta_hat = theta0``, ``PN = delta * I`` (Eq. 18, k = 0)."""
         self._theta[...] = self._theta0
@@ -244,8 +260,9 @@ class Identifier(abc.ABC):
         d = lam + float(psi @ pn_psi)
         np.subtract(phi, psi @ self._theta, out=self._eps1)
         inv_d = 1.0 / d
-        self._theta += np.outer(pn_psi * inv_d, self._eps1)
-        outer = np.outer(pn_psi, pn_psi, out=self._outer_pp)
+        # np.outer(a, b) is a[:, None] * b[None, :]: the same products, without its wrapper.
+        self._theta += (pn_psi * inv_d)[:, None] * self._eps1
+        outer = np.multiply(pn_psi[:, None], pn_psi, out=self._outer_pp)
         outer *= inv_d
         pn -= outer
         return d
@@ -522,8 +539,8 @@ class SlidingWindowRLS(Identifier):
                 self._recompute_from_window()
                 return
             inv_d = 1.0 / d
-            self._theta += np.outer(pn_psi * inv_d, self._eps2)
-            outer = np.outer(pn_psi, pn_psi, out=self._outer_pp)
+            self._theta += (pn_psi * inv_d)[:, None] * self._eps2
+            outer = np.multiply(pn_psi[:, None], pn_psi, out=self._outer_pp)
             outer *= inv_d
             pn -= outer
         if self._refresh_every is not None and (self._n + 1) % self._refresh_every == 0:
