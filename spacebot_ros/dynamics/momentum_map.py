@@ -179,7 +179,8 @@ class MomentumMap:
         m = payload.mass
         r = rot @ np.asarray(payload.first_moment, float)  # R h, world axes
         jv, jom = jw[:2], jw[2]
-        p_pay = m * jv + np.outer(np.array([-r[1], r[0]]), jom)  # m v_n + omega x (R h)
+        # m v_n + omega x (R h); np.outer(a, b) is a[:, None] * b, written without its wrapper
+        p_pay = m * jv + np.array(((-r[1],), (r[0],))) * jom
         l_pay = _cross_rows(pos, p_pay) + _cross_rows(r, jv) + payload.inertia_joint * jom
         mass = self.nominal_mass + m
         if not mass > 0.0:
