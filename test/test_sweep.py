@@ -191,3 +191,16 @@ def test_spec_expansion_is_seeded_validated_and_prefix_stable(tmp_path):
 def test_set_values_read_back_identically(value):
     assert yaml.safe_load(yaml_scalar(value)) == value
     assert type(yaml.safe_load(yaml_scalar(value))) is type(value)
+
+
+def test_report_draws_each_scheme_and_prints_rerun_commands(quick_run):
+    from spacebot_ros.sweep.report import report
+
+    _, out, _ = quick_run
+    lines: list[str] = []
+    paths = report(out, print_fn=lines.append)
+    assert {p.name for p in paths} == {"sweep_s0_pd.png", "sweep_s4_pso_elm.png",
+                                       "sweep_schemes.png"}
+    assert all(p.stat().st_size > 10_000 for p in paths)
+    commands = [ln.strip() for ln in lines if ln.strip().startswith("spacebot-sim -p")]
+    assert len(commands) == 6  # 3 worst per scheme

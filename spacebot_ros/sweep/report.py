@@ -72,6 +72,36 @@ def scheme_figures(rows: Sequence[dict[str, Any]], out: Path) -> list[Path]:
     return paths
 
 
+def combined_figure(rows: Sequence[dict[str, Any]], out: Path) -> Path:
+    """Every preset in one PNG, one colour each: how the schemes compare along each axis."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    axes = axis_columns(rows) or ["index"]
+    fig, grid = plt.subplots(2, len(axes), figsize=(3.2 * len(axes) + 0.8, 6.0), squeeze=False,
+                             constrained_layout=True)
+    for preset in sorted({r["preset"] for r in rows}):
+        sel = [r for r in rows if r["preset"] == preset and r["status"] == STATUS_OK]
+        for j, col in enumerate(axes):
+            for i, metric in enumerate((RMS, OMEGA)):
+                pts = [(r[col], r[metric]) for r in sel if _good(r.get(col))
+                       and _good(r.get(metric)) and r[metric] > 0]
+                if pts:
+                    x, y = np.array(pts).T
+                    grid[i][j].scatter(x, y, s=10, alpha=0.6, label=preset)
+                    grid[i][j].set_yscale("log")
+                grid[i][j].set_xlabel(col.removeprefix("p:"))
+                grid[i][j].set_ylabel(LABELS[metric] if j == 0 else "")
+                grid[i][j].grid(True, which="both", alpha=0.3)
+    grid[0][0].legend(fontsize=8)
+    path = out / "sweep_schemes.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def worst_cases(rows: Sequence[dict[str, Any]], per_preset: int = 3) -> list[dict[str, Any]]:
     """Per preset: every case not ok, then the ``per_preset`` largest joint RMS."""
     out = []
@@ -109,7 +139,7 @@ def report(out: str | Path, print_fn=print, per_preset: int = 3) -> list[Path]:
     if not rows:
         print_fn(f"spacebot sweep: no finished case in {out}")
         return []
-    paths = scheme_figures(rows, out)
+    paths = scheme_figures(rows, out) + [combined_figure(rows, out)]
     print_fn(f"figures: {', '.join(str(p) for p in paths)}")
     axes = axis_columns(rows)
     for axis in axes[:1]:
