@@ -116,18 +116,25 @@ def worst_cases(rows: Sequence[dict[str, Any]], per_preset: int = 3) -> list[dic
 
 def spread_by_axis(rows: Sequence[dict[str, Any]], axis: str, metric: str = RMS,
                    bins: int = 3) -> list[tuple[str, str, int, float, float, float]]:
-    """(preset, bin, n, median, p90, max) of ``metric`` in equal-count bins of ``axis``."""
+    """(preset, bin, n, median, p90, max) of ``metric`` per bin of ``axis``.
+
+    The bin edges are the axis' quantiles over all rows, the same for every preset, so the
+    presets are compared on the same payloads.
+    """
+    xs = [r[axis] for r in rows if _good(r.get(axis))]
+    if not xs:
+        return []
+    edges = np.quantile(xs, np.linspace(0.0, 1.0, bins + 1))
     out = []
     for preset in sorted({r["preset"] for r in rows}):
-        pts = sorted((r[axis], r[metric]) for r in rows if r["preset"] == preset
-                     and r["status"] == STATUS_OK and _good(r.get(axis))
-                     and _good(r.get(metric)))
-        for chunk in np.array_split(np.arange(len(pts)), bins):
-            if not len(chunk):
+        pts = [(r[axis], r[metric]) for r in rows if r["preset"] == preset
+               and r["status"] == STATUS_OK and _good(r.get(axis)) and _good(r.get(metric))]
+        for k in range(bins):
+            lo, hi = edges[k], edges[k + 1]
+            y = np.array([m for x, m in pts if lo <= x and (x < hi or k == bins - 1)])
+            if not len(y):
                 continue
-            x = [pts[i][0] for i in chunk]
-            y = np.array([pts[i][1] for i in chunk])
-            out.append((preset, f"{min(x):.3g}-{max(x):.3g}", len(y), float(np.median(y)),
+            out.append((preset, f"{lo:.3g}-{hi:.3g}", len(y), float(np.median(y)),
                         float(np.percentile(y, 90)), float(y.max())))
     return out
 
@@ -142,11 +149,13 @@ def report(out: str | Path, print_fn=print, per_preset: int = 3) -> list[Path]:
     paths = scheme_figures(rows, out) + [combined_figure(rows, out)]
     print_fn(f"figures: {', '.join(str(p) for p in paths)}")
     axes = axis_columns(rows)
-    for axis in axes[:1]:
-        print_fn(f"{LABELS[RMS]} by {axis.removeprefix('p:')} (equal-count bins):")
-        print_fn(f"  {'preset':14} {'bin':>14} {'n':>4} {'median':>10} {'p90':>10} {'max':>10}")
-        for preset, label, n, med, p90, mx in spread_by_axis(rows, axis):
-            print_fn(f"  {preset:14} {label:>14} {n:4d} {med:10.4g} {p90:10.4g} {mx:10.4g}")
+    for axis in axes[:1]:  # the spread along the first swept axis (e.g. payload mass)
+        for metric in (RMS, OMEGA):
+            print_fn(f"{LABELS[metric]} by {axis.removeprefix('p:')} (same bins for all):")
+            print_fn(f"  {'preset':16} {'bin':>14} {'n':>4} {'median':>10} {'p90':>10} "
+                     f"{'max':>10}")
+            for preset, label, n, med, p90, mx in spread_by_axis(rows, axis, metric):
+                print_fn(f"  {preset:16} {label:>14} {n:4d} {med:10.4g} {p90:10.4g} {mx:10.4g}")
     print_fn("worst cases (rerun one alone with the command below it):")
     for r in worst_cases(rows, per_preset):
         what = (f"{r['status']}: {r['message']}" if r["status"] != STATUS_OK else
