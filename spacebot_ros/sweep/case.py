@@ -94,7 +94,10 @@ def run_case(case: Case, bag_root: str | None = None) -> dict[str, Any]:
     try:
         sim = Simulator(case.params)
         duration = sim.steps * sim.dt
-        result = sim.run(bag_root, progress=_watch, progress_every=0.25)
+        # One directory per case: two workers starting the same scenario in the same second
+        # would otherwise race for one run id.
+        root = None if bag_root is None else str(Path(bag_root) / case.case_id)
+        result = sim.run(root, progress=_watch, progress_every=0.25)
     except Diverged as exc:
         row.update(status=STATUS_DIVERGED, message=str(exc))
     except Exception as exc:  # noqa: BLE001 - a raising case is a row, never a sweep failure
