@@ -280,30 +280,15 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
     q is a plain vector (prismatic and revolute-z joints), so the update is additive.
     """
     h = dt / substeps
-    half, sixth = 0.5 * h, h / 6.0
     fd = model.forward_dynamics
-    mul, add = np.multiply, np.add
-    tmp = np.empty_like(v)
     for _ in range(substeps):
-        # The same operations as q + 0.5 * h * v etc. (bit for bit), into named buffers.
         a1 = fd(q, v, tau)
-        q2 = add(q, mul(v, half, out=tmp))
-        v2 = add(v, mul(a1, half, out=tmp))
+        q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
         a2 = fd(q2, v2, tau)
-        q3 = add(q, mul(v2, half, out=tmp))
-        v3 = add(v, mul(a2, half, out=tmp))
+        q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
         a3 = fd(q3, v3, tau)
-        q4 = add(q, mul(v3, h, out=tmp))
-        v4 = add(v, mul(a3, h, out=tmp))
+        q4, v4 = q + h * v3, v + h * a3
         a4 = fd(q4, v4, tau)
-        acc = add(v, mul(v2, 2.0, out=tmp))
-        acc += mul(v3, 2.0, out=tmp)
-        acc += v4
-        acc *= sixth
-        q = add(q, acc, out=acc)
-        acc = add(a1, mul(a2, 2.0, out=tmp))
-        acc += mul(a3, 2.0, out=tmp)
-        acc += a4
-        acc *= sixth
-        v = add(v, acc, out=acc)
+        q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
     return q, v
