@@ -13,6 +13,9 @@ sweep:
       files: [config/planner_arns_payload.yaml, config/schemes/s3_robust_elm_1khz.yaml]
     - name: s4_pso_elm
       files: [config/planner_arns_payload.yaml, config/schemes/s4_pso_elm_1khz.yaml]
+    # S5 (issue 11): S4 with the identified payload's model in the controller
+    - name: s5_model_pso_elm
+      files: [config/planner_arns_payload.yaml, config/schemes/s5_model_pso_elm_1khz.yaml]
   monte_carlo:
     samples: 200
     seed: 2026
