@@ -1,4 +1,4 @@
-"""Micro benchmark: µs per update of each identifier (spec §4; a 1 kHz node calls these).
+"""Micro benchmark: µs per update of each identifier (docs/method.md §3; a 1 kHz node calls these).
 
 Run from /work/main:  PYTHONPATH=/work/main /tmp/probe/bin/python bench/bench_identifiers.py
 Prints, for p in {4, 9} and n_out in {1, 4}, the best-of-``--repeats`` µs per update of RLS,

@@ -1,4 +1,4 @@
-"""The ROS 2 node graph (spec section 6): real DDS, one process per node, loopback only.
+"""The ROS 2 node graph (docs/graph.md): real DDS, one process per node, loopback only.
 
 Each test run uses a ROS_DOMAIN_ID of its own (graph_helpers.graph_env). The graph runs are
 module fixtures shared by the tests that check them: two lockstep runs of 2 s (one with a live

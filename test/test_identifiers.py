@@ -1,4 +1,4 @@
-"""Tests of the online identifiers (paper Eqs. 17-18, spec §4).
+"""Tests of the online identifiers (paper Eqs. 17-18; docs/method.md §3).
 
 The reference for every recursion is the batch regularized least-squares solution
 ``argmin sum_i w_i |phi_i - Theta^T psi_i|^2 + w0 tr((Theta-theta0)^T (delta I)^-1 (Theta-theta0))``
@@ -178,7 +178,7 @@ def test_sw_rls_100k_updates_keep_pn_symmetric_positive_definite_and_estimate_ac
     n, u, p, n_out = 100_000, 200, 4, 2
     t = np.arange(n) * 1e-3
     # Planner-like regressors: a constant, a small slow signal, a well excited one, and one
-    # nearly collinear with the constant (a barely excited direction, as spec §4 warns).
+    # nearly collinear with the constant (a barely excited direction, as docs/method.md §3.5 shows).
     psi = np.column_stack(
         [
             np.ones(n),

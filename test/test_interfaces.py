@@ -279,7 +279,7 @@ def test_momentum_published_by_another_process_arrives_over_dds_with_its_values(
     got = (msg.p_x, msg.p_y, msg.l_com, msg.l_origin, msg.com_x, msg.com_y)
     assert got == expected
     assert msg.t == pytest.approx(0.001 * msg.header.stamp.nanosec, abs=1e-15)
-    # The bytes the recorder would store read back identically with rosbags (spec section 8).
+    # The bytes the recorder would store read back identically with rosbags (docs/analysis.md).
     _assert_same(typestore.deserialize_cdr(raw, "spacebot_msgs/msg/Momentum"), msg)
 
 

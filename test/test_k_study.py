@@ -1,4 +1,4 @@
-"""The K study (spec section 5) as facts on the paper scenario: where K = 500 is stable and why.
+"""The K study (docs/method.md §4.4): where K = 500 is stable and why, on the paper scenario.
 
 Each case runs 2 s of the paper scenario (config/default.yaml + the planner files, disturbance
 on) with Scheme 3's paper preset, K / M_ii / coupling / substeps overridden. The fast mode of

@@ -1,4 +1,4 @@
-"""Payload identification from linear and angular momentum conservation (spec section 4)."""
+"""Payload identification from linear and angular momentum conservation (docs/method.md §3.4)."""
 
 from pathlib import Path
 

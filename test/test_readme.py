@@ -54,7 +54,8 @@ def test_readme_and_docs_stand_alone():
     """No reference to files outside the repository (the design spec) or to missing docs."""
     texts = {p: p.read_text(encoding="utf-8")
              for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
-                       *sorted((ROOT / "config").rglob("*.yaml"))]}
+                       *sorted((ROOT / "config").rglob("*.yaml")),
+                       *sorted((ROOT / "spacebot_ros").rglob("*.py"))]}
     for path, text in texts.items():
         assert not re.search(r"\bspec (§|section)", text), path
         for ref in re.findall(r"\bdocs/[\w./-]+\.md", text):

@@ -110,7 +110,7 @@ def test_damped_pinv_is_exact_above_threshold_and_bounded_below_it():
 
 
 def test_feedback_form_with_true_a_and_unit_gain_is_eq13_with_measured_momentum(robot):
-    """Eq. (19) form with a = H_omega_phi^T / H_omega, k = 1: exactly Eq. (13) (spec section 4)."""
+    """Eq. (19) form with a = H_omega_phi^T / H_omega, k = 1: exactly Eq. (13) (method.md §3.3)."""
     mmap = MomentumMap(robot)
     pi = PayloadInertia.from_payload_params(robot, PAYLOAD)
     xi_dot = np.ones(4)

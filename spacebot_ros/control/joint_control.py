@@ -1,7 +1,7 @@
 """Decoupled per-joint robust adaptive control (Eqs. 7-8, 20-26, 29-31) and PSO-ELM (Scheme 4).
 
 Plant seen by joint i (Eq. 7): thdd_i = D'_i + tau_i / M_ii. Law (Eq. 20), with the signs of
-spec section 5 (the printed Eqs. 26/30/31 assume the opposite error convention from Eq. 8):
+docs/method.md §4.1 (the printed Eqs. 26/30/31 assume the opposite error convention from Eq. 8):
 
     e = q - q_d,  ed = qd - qd_d,  r = ed + Lambda e                      (Eq. 8)
     tau_i = M_ii (tau_PD + tau_A + tau_R)                                 (Eq. 20)
@@ -322,7 +322,7 @@ class JointController:
         qd_d: np.ndarray,
         qdd_d: np.ndarray,
     ) -> np.ndarray:
-        """beta_hat_dot = gamma h r - sigma beta (Eq. 26, sign per spec section 5, with the
+        """beta_hat_dot = gamma h r - sigma beta (Eq. 26, sign per docs/method.md §4.1, with the
         optional leakage sigma), pure; shape (n, l)."""
         ones = np.ones(self.n)
         return self.evaluate(beta, q, qd, q_d, qd_d, qdd_d, ones).beta_dot

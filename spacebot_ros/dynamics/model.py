@@ -1,4 +1,4 @@
-"""The planar free-floating robot as a Pinocchio model (spec section 3, Table 1).
+"""The planar free-floating robot as a Pinocchio model (Table 1; docs/method.md §1).
 
 Generalized coordinates ``q = [x0, y0, alpha, theta_1..theta_n]`` with (x0, y0) the base CoM in
 the inertial frame, velocities ``v = [v0x, v0y, omega0, thetadot_1..n]``. The base is a chain of
@@ -53,7 +53,7 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class PayloadParams:
-    """A rigid payload held by the last link: the plant's secret (spec section 3)."""
+    """A rigid payload held by the last link: the plant's secret (docs/method.md §1)."""
 
     mass: float
     inertia: float

@@ -1,6 +1,6 @@
 """The plant: the true robot (with the captured object), integrated at the control step.
 
-This is the only place the payload's parameters live (spec section 3). Each control step holds
+This is the only place the payload's parameters live (docs/method.md §1). Each control step holds
 the commanded joint torque and the joint disturbance constant (zero-order hold, as a 1 kHz
 digital loop does) and integrates with classic RK4 over ``substeps`` substeps.
 """
@@ -50,7 +50,7 @@ class JointDisturbance:
 
 @dataclass
 class Measurement:
-    """What the sensors report at one instant (spec section 6 topics)."""
+    """What the sensors report at one instant (README, Recordings)."""
 
     t: float
     step: int

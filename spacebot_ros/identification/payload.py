@@ -1,4 +1,4 @@
-"""Payload identification from momentum conservation: the spec's ``payload`` reading (section 4).
+"""Payload identification from momentum conservation: the ``payload`` reading (docs/method.md §3.4).
 
 No external force or torque acts on the free-floating system, so its linear momentum P and its
 angular momentum about the inertial origin L are constant (Eq. 10, Fig. 6). Split the system

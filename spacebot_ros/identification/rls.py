@@ -1,4 +1,4 @@
-"""Online linear-regression identifiers for the reactionless planner (paper §3.1, spec §4).
+"""Online linear-regression identifiers for the reactionless planner (paper §3.1; method.md §3).
 
 The planner identifies a coefficient matrix from the linear regression of Eq. (17),
 ``Psi Theta = Phi``, one sample per control tick. Convention used throughout this module:

@@ -69,7 +69,7 @@ CONTROLLER_PARAMS: dict[str, ParamSpec] = {
     "use_qdd_d": _b(
         False,
         "Feed qdd_d forward and into the ELM input (off: under Eq. 19 it "
-        "carries the measured acceleration, spec section 4)",
+        "carries the measured acceleration, docs/method.md §3.3)",
     ),
     "adaptive.gamma": _d(
         50.0, "Adaptation gain gamma of Eq. (26) (on scaled features)", 0.0, 1e6, True

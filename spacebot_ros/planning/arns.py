@@ -1,6 +1,6 @@
 """Adaptive reactionless planner (ARNS, paper section 3.1) in the Eq. (19) feedback form.
 
-``qdot_d = thetadot + k_omega a^+ omega0 + (I - a^+ a^T)(xi_dot - thetadot)`` (spec section 4;
+``qdot_d = thetadot + k_omega a^+ omega0 + (I - a^+ a^T)(xi_dot - thetadot)`` (docs/method.md §3.3;
 ``rns.feedback_rates``), with a = H_omega_phi^T / H_omega from ``omega0 = c - a^T thetadot``
 (angular momentum about the system CoM is conserved in the plane, c = L_cm / H_omega). The
 source of the estimate a-hat is the parameter ``reading``:

@@ -9,7 +9,7 @@ Also here, because the feedback planner (``arns``) uses them too:
 
 * ``damped_pinv_row`` (re-exported from ``momentum_map``): the pseudo-inverse of the 1 x n row
   H_omega_phi, exact away from the singular case |H_omega_phi| -> 0, damped near it;
-* ``feedback_rates``: the Eq. (19) feedback form adopted by the spec (section 4);
+* ``feedback_rates``: the Eq. (19) feedback form adopted here (docs/method.md §3.3);
 * ``ReferenceIntegrator``: integrates q_d, supplies a filtered qddot_d (the pitfall of spec
   section 4), with its state explicit.
 """
@@ -102,7 +102,7 @@ def feedback_rates(
     k_omega: float,
     pinv: PinvSettings,
 ) -> np.ndarray:
-    """Eq. (19) in the spec's feedback form (section 4).
+    """Eq. (19) in the feedback form adopted here (docs/method.md §3.3).
 
     ``qdot_d = thetadot + k_omega a^+ omega0 + (I - a^+ a^T)(xi_dot - thetadot)`` with
     a = H_omega_phi^T / H_omega from ``omega0 = c - a^T thetadot``. For k_omega = 1 and the
@@ -118,7 +118,7 @@ class ReferenceIntegrator:
     """q_d(k+1) = q_d(k) + dt qdot_d(k); qddot_d from the difference of qdot_d, per ``mode``.
 
     Under Eq. (19) qdot_d contains the measured thetadot, so its difference contains the
-    measured thetaddot: fed forward raw it is positive acceleration feedback (spec section 4).
+    measured thetaddot: fed forward raw it is positive acceleration feedback (docs/method.md §3.3).
     ``filtered`` (default) passes the difference through a first-order low-pass of time
     constant ``tau``; ``omit`` feeds zero; ``raw`` is the unfiltered difference (ablation only).
     """
@@ -170,7 +170,7 @@ class RnsPlanner:
     """Open-loop RNS (Eq. 13) on the nominal model, or - given ``payload`` - the oracle.
 
     ``payload`` is the true payload, handed in code by a comparison: the one place a planner
-    may see the truth (spec section 4); the planner's ``label`` says which it is. L0 and P0 come
+    may see the truth (method.md §3.4); the planner's ``label`` says which it is. L0 and P0 come
     from the first measurement through the planner's model; r_g is its CoM at the measured q.
     For a capture scenario the oracle is also told ``capture_time``: it plans on the payload-free
     model before it and, from the first post-capture measurement on, on the model with the

@@ -1,4 +1,4 @@
-"""In-process simulator (spec section 7): plant, planner and controller stepped in one process.
+"""In-process simulator (docs/graph.md): plant, planner and controller stepped in one process.
 
 Its loop is step for step the node graph's lockstep loop: the plant reports state k, the planner
 and controller answer with the torque for step k, the plant integrates step k with it held. It
