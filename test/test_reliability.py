@@ -89,6 +89,23 @@ def _wait_for(condition, proc: subprocess.Popen, poll: float = 0.05) -> None:
         time.sleep(poll)
 
 
+def _freeze_node_until_bringup_ends(proc: subprocess.Popen, node: str, t_sim: float,
+                                    timeout: float) -> tuple[dict[str, int], str]:
+    """SIGSTOP ``node`` once the run reached ``t_sim`` s of simulated time, let bringup deal
+    with it, then make sure the frozen node is gone. Returns the node pids and stderr."""
+    seen = _wait_started(proc)
+    pids = node_pids(proc.pid)
+    _wait_sim_time(proc, seen, t_sim)
+    os.kill(pids[node], signal.SIGSTOP)
+    try:
+        _, rest = proc.communicate(timeout=timeout)
+    finally:
+        if _alive(pids[node]):
+            os.kill(pids[node], signal.SIGCONT)
+            os.kill(pids[node], signal.SIGKILL)
+    return pids, "".join(seen) + rest
+
+
 def _alive(pid: int) -> bool:
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
@@ -170,16 +187,7 @@ def test_a_hung_controller_trips_the_watchdog_and_bringup_fails_naming_it(env, t
     """SIGSTOP: the controller is alive but answers nothing (not even 'stop')."""
     proc = _bringup(tmp_path, env, "--duration", "12.0", "--mode", "realtime",
                     "--set", f"graph.torque_timeout={TIMEOUT}")
-    seen = _wait_started(proc)
-    pids = node_pids(proc.pid)
-    _wait_sim_time(proc, seen, 1.0)
-    os.kill(pids["controller"], signal.SIGSTOP)
-    try:
-        _, rest = proc.communicate(timeout=90)
-    finally:
-        if _alive(pids["controller"]):
-            os.kill(pids["controller"], signal.SIGKILL)
-    err = "".join(seen) + rest
+    pids, err = _freeze_node_until_bringup_ends(proc, "controller", 1.0, timeout=90)
     assert proc.returncode == 1, err
     limit = max(2.0, 20 * TIMEOUT)  # bringup's allowance (supervisor.torque_silent)
     assert f"controller: no torque for more than {limit:g} s (alive but silent" in err, err
@@ -451,17 +459,7 @@ def test_a_stalled_lockstep_graph_is_a_named_failure_with_a_finalized_bag(env, t
     simulated time for graph.progress_timeout, names the stall, stops everything and
     finalizes the bag: a failure with an exit status, never a hang."""
     proc = _bringup(tmp_path, env, "--duration", "20.0", "--set", "graph.progress_timeout=3.0")
-    seen = _wait_started(proc)
-    pids = node_pids(proc.pid)
-    _wait_sim_time(proc, seen, 0.5)
-    os.kill(pids["planner"], signal.SIGSTOP)
-    try:
-        _, rest = proc.communicate(timeout=300)
-    finally:
-        if _alive(pids["planner"]):
-            os.kill(pids["planner"], signal.SIGCONT)
-            os.kill(pids["planner"], signal.SIGKILL)
-    err = "".join(seen) + rest
+    pids, err = _freeze_node_until_bringup_ends(proc, "planner", 0.5, timeout=300)
     assert proc.returncode == 1, err
     assert "the loop made no progress for 3 s (stalled at t = " in err, err
     (bag,) = (tmp_path / "bags").iterdir()
