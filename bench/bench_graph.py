@@ -27,7 +27,15 @@ CONFIG = ROOT / "config" / "default.yaml"
 NODES = ("plant", "planner", "controller", "recorder")
 
 
-def run(mode: str, record: bool, duration: float, domain: int, tmp: Path) -> dict:
+def run(
+    mode: str,
+    record: bool,
+    duration: float,
+    domain: int,
+    tmp: Path,
+    files: list[str] = (),
+    sets: list[str] = (),
+) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -39,6 +47,8 @@ def run(mode: str, record: bool, duration: float, domain: int, tmp: Path) -> dic
         "spacebot_ros.bringup",
         "-p",
         str(CONFIG),
+        *[a for f in files for a in ("-p", f)],
+        *[a for kv in sets for a in ("--set", kv)],
         "--mode",
         mode,
         "--duration",
@@ -114,15 +124,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
     parser.add_argument("--repeat", type=int, default=1, help="runs per configuration")
     parser.add_argument("--json", help="write all rows here")
+    parser.add_argument("-p", dest="files", action="append", default=[],
+                        help="parameter file layered over config/default.yaml (repeatable)")
+    parser.add_argument("--set", dest="sets", action="append", default=[],
+                        help="KEY=VALUE override (repeatable), as bringup's --set")
+    parser.add_argument("--modes", default="realtime,lockstep")
+    parser.add_argument("--recorder", default="off,on", help="off,on | on | off")
     args = parser.parse_args(argv)
     rows = []
     domain = 140 + os.getpid() % 40
     with tempfile.TemporaryDirectory(prefix="bench-graph-") as tmp:
         for _ in range(args.repeat):
-            for mode in ("realtime", "lockstep"):
-                for record in (False, True):
+            for mode in args.modes.split(","):
+                for record in [r == "on" for r in args.recorder.split(",")]:
                     domain += 1
-                    row = run(mode, record, args.duration, domain, Path(tmp))
+                    row = run(mode, record, args.duration, domain, Path(tmp), args.files,
+                              args.sets)
                     rows.append(row)
                     print(fmt(row), flush=True)
     if args.json:

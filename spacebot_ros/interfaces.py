@@ -45,6 +45,28 @@ class Controller(Protocol):
         """Torques to hold over the step starting at ``meas.t``."""
         ...
 
+    # Optional: ``after_step(self) -> None``, work for the steps to come that this step's torque
+    # does not need (S4's PSO scoring). Loops call it once per step after the torque is out
+    # (the node after publishing it), through :func:`after_step`.
+
+
+def after_step(controller: object) -> None:
+    """Run a controller's optional ``after_step`` hook (once per step, after its torque)."""
+    hook = getattr(controller, "after_step", None)
+    if hook is not None:
+        hook()
+
+
+def lead_reference(ref: Reference, t: float, dt: float) -> Reference:
+    """The reference of step k, planned from state k-1 (``run.pipeline_planner``).
+
+    With the planner one step ahead, its answer to state k-1 serves step k: q_d advanced by
+    dt qdot_d (what every planner's integrator q_d(k+1) = q_d(k) + dt qdot_d(k) gives),
+    qdot_d and qddot_d held, stamped with step k's time ``t``. The torque path is then plant ->
+    controller -> plant; the planner works while the controller answers.
+    """
+    return Reference(t, ref.q_d + dt * ref.qd_d, ref.qd_d.copy(), ref.qdd_d.copy())
+
 
 def saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Clip to +-limit; also return which joints were clipped (saturation is counted)."""

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from spacebot_ros.interfaces import after_step
 from spacebot_ros.compare.stand_in import DEFAULT_TORQUE_LIMIT, build_controller
 from spacebot_ros.params import Params
 
@@ -100,7 +101,9 @@ def identifiability(
                     },
                 }
             )
-        meas = plant.step(controller.step(meas, ref).tau)
+        tau = controller.step(meas, ref).tau
+        after_step(controller)
+        meas = plant.step(tau)
     return out
 
 

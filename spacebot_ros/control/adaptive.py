@@ -68,6 +68,7 @@ def scheme_from_params(p: Mapping[str, Any]) -> Scheme:
         margin=p["pso.margin"],
         refresh_pbest=p["pso.refresh_pbest"],
         dhat_filter_tau=p["pso.dhat_filter_tau"],
+        spread_steps=p["pso.spread_steps"],
         s_max=p["pso.s_max"],
     )
     return Scheme(
@@ -114,6 +115,11 @@ class LawWrapper:
     def saturation_count(self) -> int:
         """Clipped joint-steps so far (the torque of each step's start, in both couplings)."""
         return self.law.saturation_count
+
+    def after_step(self) -> None:
+        """After the step's torque is out (the loop's optional hook): this step's share of a
+        PSO iteration in progress; its outcome is what :meth:`diagnostics` reports."""
+        self.last_pso = self.law.background()
 
     def diagnostics(self) -> dict[str, Any] | None:
         """PsoState fields (msg_defs) after a step that ran a PSO-ELM iteration, else None.
@@ -168,16 +174,15 @@ class AdaptiveController(LawWrapper):
 
     # ---- zero-order hold: one evaluation per control step ------------------------------
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
-        ev, self.last_pso = self.law.step_eval(
-            self.dt,
-            meas.theta,
-            meas.theta_dot,
-            ref.q_d,
-            ref.qd_d,
-            ref.qdd_d,
-            self.axis_inertias(meas),
-        )
-        return self._output(ev, self.law.beta)
+        """Torque from beta_k, Euler beta_{k+1}; PSO scoring waits for :meth:`after_step`."""
+        law = self.law
+        m_ii = self.axis_inertias(meas)
+        ev = law.evaluate(law.beta, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d,
+                          m_ii)
+        if law.adaptive:
+            law.beta = law.beta + self.dt * ev.beta_dot
+        law.observe(self.dt, ev, meas.theta_dot, m_ii)
+        return self._output(ev, law.beta)
 
     # ---- continuous coupling: the law inside every integrator stage ---------------------
     def begin_step(self, meas: Measurement, ref: Reference) -> StepContext:
@@ -203,5 +208,5 @@ class AdaptiveController(LawWrapper):
         ev = ctx.start
         assert ev is not None, "stage() was never called"
         self.law.beta = beta
-        self.last_pso = self.law.observe(self.dt, ev, ctx.meas.theta_dot, ctx.m_ii)
+        self.law.observe(self.dt, ev, ctx.meas.theta_dot, ctx.m_ii)
         return self._output(ev, beta)

@@ -117,6 +117,11 @@ class Scheme:
         pos("pso.dhat_filter_tau", p.dhat_filter_tau, strict=False)
         if not 0.0 <= p.margin < 1.0:
             raise ValueError(f"Scheme.pso.margin must be in [0, 1), got {p.margin}")
+        if not 1 <= p.spread_steps <= p.period:
+            raise ValueError(
+                f"Scheme.pso.spread_steps must be in [1, pso.period = {p.period}], "
+                f"got {p.spread_steps}"
+            )
 
 
 class LawEval(NamedTuple):
@@ -369,11 +374,13 @@ class JointController:
         M_ii: np.ndarray,
         thdd: np.ndarray | None = None,
     ) -> tuple[LawEval, PSOEvent | None]:
-        """:meth:`step` without the StepInfo: the evaluation and the PSO outcome."""
+        """:meth:`step` without the StepInfo: the evaluation and the PSO outcome (this step's
+        :meth:`background` share included, as a loop calls it after the torque is out)."""
         ev = self.evaluate(self.beta, q, qd, q_d, qd_d, qdd_d, M_ii)
         if self.adaptive:
             self.beta = self.beta + dt * ev.beta_dot
-        return ev, self.observe(dt, ev, qd, M_ii, thdd)
+        self.observe(dt, ev, qd, M_ii, thdd)
+        return ev, self.background()
 
     def observe(
         self,
@@ -382,12 +389,18 @@ class JointController:
         qd: np.ndarray,
         M_ii: np.ndarray,
         thdd: np.ndarray | None = None,
-    ) -> PSOEvent | None:
-        """Once per control step, after beta has been advanced: count saturation, feed PSO."""
+    ) -> None:
+        """Once per control step, after beta has been advanced: count saturation, feed PSO (a
+        PSO iteration that falls due starts here; :meth:`background` scores it)."""
         self.steps += 1
         if ev.saturated.any():
             self.saturation_count += int(np.count_nonzero(ev.saturated))
             self.saturation_per_joint += ev.saturated
-        if self.pso is None:
-            return None
-        return self.pso.observe(dt, ev, np.asarray(qd, float), np.asarray(M_ii, float), thdd)
+        if self.pso is not None:
+            self.pso.observe(dt, ev, np.asarray(qd, float), np.asarray(M_ii, float), thdd)
+
+    def background(self) -> PSOEvent | None:
+        """Once per control step after :meth:`observe`, off the torque's path: this step's
+        share of a PSO iteration in progress (``pso.spread_steps``); its event when it decides.
+        """
+        return None if self.pso is None else self.pso.background()

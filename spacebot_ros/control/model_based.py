@@ -202,7 +202,7 @@ class ModelBasedController(LawWrapper):
 
     def _observe(self, ev: LawEval, sat: np.ndarray, qd: np.ndarray) -> None:
         """Count saturation on the law's counters, feed PSO (the bracket is its 'tau / M_ii')."""
-        self.last_pso = self.law.observe(self.dt, ev._replace(saturated=sat), qd, self.ones)
+        self.law.observe(self.dt, ev._replace(saturated=sat), qd, self.ones)
 
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
         """One zero-order-hold step: torque from beta_k, Euler beta_{k+1} unless saturated."""

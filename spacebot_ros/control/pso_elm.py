@@ -29,6 +29,10 @@ class PSOSettings:
     ridge least squares; ``ridge`` is the per-sample ridge (lambda = ridge * window).
     ``dhat_filter_tau`` [s] is a first-order low-pass on Dhat (0 = off). New features are
     adopted only if their score is below (1 - margin) x the score of the features in use.
+    ``spread_steps`` is how many control steps one iteration's scoring is spread over (an equal
+    share of the candidates each step, in :meth:`PSOELM.background`, which the loop runs after
+    the step's torque is out); the decision is taken at the last of them, on the window as it
+    was when the iteration fell due. 1: the whole iteration in the step it falls due.
     ``refresh_pbest`` re-scores the personal bests on the current window each iteration (the
     window slides, so old scores go stale) at twice the cost. ``s_max`` is the search box
     |A|, |b| <= s_max (Table 2: S and V clamped to +-1); with V_max = v_frac of the preset
@@ -48,6 +52,20 @@ class PSOSettings:
     c1: float | None = None
     c2: float | None = None
     s_max: float = 1.0
+    spread_steps: int = 1
+
+
+@dataclass
+class _Iteration:
+    """One PSO iteration in progress: its window, candidates and the scores so far."""
+
+    xbuf: np.ndarray  # (n, W, 5) the window the iteration is scored on (a copy)
+    dbuf: np.ndarray  # (n, W)
+    A: np.ndarray  # (n, C, l, 5) candidates: swarm, features in use, personal bests
+    b: np.ndarray  # (n, C, l)
+    obj: np.ndarray  # (n, C) float32-path scores, filled chunk by chunk
+    chunk: int  # candidates scored per step
+    done: int = 0  # candidates scored so far
 
 
 @dataclass
@@ -123,7 +141,9 @@ class PSOELM:
         self.adoptions = np.zeros(self.n, dtype=np.int64)
         self._diag = np.arange(self.l)
         self._span = -1  # steps before an iteration that collect samples (set on first use)
-        self._work: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._work: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._job: _Iteration | None = None  # the iteration being scored
+        self._now: tuple[np.ndarray, np.ndarray] | None = None  # newest (x, M_ii)
 
     def observe(
         self,
@@ -132,8 +152,9 @@ class PSOELM:
         qd: np.ndarray,
         M_ii: np.ndarray,
         thdd: np.ndarray | None,
-    ) -> PSOEvent | None:
-        """Push the sample completed by this step; every ``period`` steps run one iteration.
+    ) -> None:
+        """Push the sample completed by this step; every ``period`` steps start an iteration
+        (scored by :meth:`background`, over ``spread_steps`` steps).
 
         Only the last ``window`` samples before an iteration are ever scored, so samples are
         collected only over the ``window`` steps before it, plus ``10 dhat_filter_tau`` for
@@ -162,11 +183,62 @@ class PSOELM:
             self._pending = (ev.x, ev.tau / M_ii, qd.copy())
         else:
             self._pending = None
-        if to_next == 0 and self.count >= self.W:
-            return self.iterate(ev.x, M_ii)
-        return None
+        self._now = (ev.x, M_ii)
+        if to_next == 0 and self.count >= self.W and self._job is None:
+            self._job = self._begin()
 
-    def score(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def _begin(self) -> _Iteration:
+        """Ask the swarm for this iteration's particles; copy the window they are scored on."""
+        feats = self.ctrl.features
+        sw = self.swarm
+        parts = [sw.ask(), feats.params()[:, None, :]]
+        if self.cfg.refresh_pbest:
+            parts.append(sw.pbest)
+        P = np.concatenate(parts, axis=1)  # (n, C, dim)
+        A, b = feats.unflatten(P)
+        C = P.shape[1]
+        chunk = -(-C // max(1, int(self.cfg.spread_steps)))
+        return _Iteration(self.xbuf.copy(), self.dbuf.copy(), A, b, np.empty((self.n, C)), chunk)
+
+    @property
+    def busy(self) -> bool:
+        """An iteration is being scored (its decision is still to come)."""
+        return self._job is not None
+
+    def background(self) -> PSOEvent | None:
+        """This step's share of the iteration in progress: score the next chunk of candidates;
+        after the last chunk, decide (and maybe adopt). Returns the event when it decides.
+
+        Work for the next steps, not for this step's torque: the loop calls it once per
+        control step after the torque is out (the node after publishing it, the in-process
+        simulator after the controller's step), so both do the same thing in the same order.
+        """
+        job = self._job
+        if job is None:
+            return None
+        j0 = job.done
+        j1 = min(j0 + job.chunk, job.obj.shape[1])
+        job.obj[:, j0:j1] = self.score(job.A[:, j0:j1], job.b[:, j0:j1], job.xbuf, job.dbuf)
+        job.done = j1
+        if j1 < job.obj.shape[1]:
+            return None
+        self._job = None
+        assert self._now is not None
+        return self._decide(job, *self._now)
+
+    def iterate(self, x_now: np.ndarray, M_ii: np.ndarray) -> PSOEvent:
+        """One whole PSO iteration now, on the current window (tests and benches)."""
+        job = self._begin()
+        job.obj[...] = self.score(job.A, job.b, job.xbuf, job.dbuf)
+        return self._decide(job, x_now, M_ii)
+
+    def score(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        xbuf: np.ndarray | None = None,
+        dbuf: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Regularized LS score (n, C) of candidates A (n, C, l, 5), b (n, C, l) on the window.
 
         One Gram matrix per candidate of the augmented rows [H^T; y^T] (l + 1, W): its leading
@@ -196,47 +268,51 @@ class PSOELM:
 
     def _buffers(self, C: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Work arrays of :meth:`score`, kept: fresh multi-MB arrays each iteration cost as
-        much again in page faults as the arithmetic."""
-        if self._work is None or self._work[0].shape[1] != C:
+        much again in page faults as the arithmetic (one set per chunk size)."""
+        work = self._work.get(C)
+        if work is None:
             n, k, W = self.n, self.l + 1, self.W
-            self._work = (
+            work = self._work[C] = (
                 np.empty((n, C, k, W), dtype=np.float32),
                 np.empty((n, C, k, k), dtype=np.float32),
                 np.empty((n, C, k, k), dtype=np.float64),
             )
-        return self._work
+        return work
 
-    def exact(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def exact(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        xbuf: np.ndarray | None = None,
+        dbuf: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Float64 score of a few candidates A (n, k, l, 5), b (n, k, l) per joint.
 
         Returns (score (n, k), H (n, k, W, l), H^T H + lam I (n, k, l, l)), the latter two for
-        the carry-over of beta at adoption.
+        the carry-over of beta at adoption. ``xbuf``, ``dbuf``: the window (default: current).
         """
-        Ht = self.ctrl.features.batch(self.xbuf, A, b, dtype=np.float64)  # (n, k, l, W)
+        xbuf = self.xbuf if xbuf is None else xbuf
+        y = self.dbuf if dbuf is None else dbuf
+        Ht = self.ctrl.features.batch(xbuf, A, b, dtype=np.float64)  # (n, k, l, W)
         G = np.matmul(Ht, np.swapaxes(Ht, -1, -2))
         G[..., self._diag, self._diag] += self.cfg.ridge * self.W
-        y = self.dbuf
         rhs = np.matmul(Ht, y[:, None, :, None])
         beta = np.linalg.solve(G, rhs)
         yy = np.einsum("nw,nw->n", y, y)[:, None]
         obj = (yy - np.einsum("ncl,ncl->nc", rhs[..., 0], beta[..., 0])) / self.W
         return obj, np.swapaxes(Ht, -1, -2), G
 
-    def iterate(self, x_now: np.ndarray, M_ii: np.ndarray) -> PSOEvent:
-        """One PSO iteration for all joints: score, tell, maybe adopt (with beta carry-over).
+    def _decide(self, job: _Iteration, x_now: np.ndarray, M_ii: np.ndarray) -> PSOEvent:
+        """The end of one PSO iteration for all joints: tell, maybe adopt (beta carry-over).
 
         The swarm is told the float32 scores; the decision compares the float64 scores of the
-        features in use and of the best candidate.
+        features in use and of the best candidate, on the iteration's window; the carry-over
+        holds the output of the newest sample ``x_now`` (this step's) and of the current beta.
         """
         feats = self.ctrl.features
         sw = self.swarm
         m, n = sw.m, self.n
-        parts = [sw.ask(), feats.params()[:, None, :]]
-        if self.cfg.refresh_pbest:
-            parts.append(sw.pbest)
-        P = np.concatenate(parts, axis=1)  # (n, C, dim)
-        A, b = feats.unflatten(P)
-        obj = self.score(A, b)
+        A, b, obj = job.A, job.b, job.obj
         sw.tell(obj[:, :m], obj[:, m + 1 :] if self.cfg.refresh_pbest else None)
         cand = np.concatenate([obj[:, :m], obj[:, m + 1 :]], axis=1)
         cidx = np.argmin(cand, axis=1)
@@ -244,7 +320,7 @@ class PSOELM:
         ar = np.arange(n)
         pick = np.stack([np.full(n, m), cidx], axis=1)  # (n, 2): in use, best candidate
         A2, b2 = A[ar[:, None], pick], b[ar[:, None], pick]
-        obj2, H, G = self.exact(A2, b2)
+        obj2, H, G = self.exact(A2, b2, job.xbuf, job.dbuf)
         cur, best = obj2[:, 0], obj2[:, 1]
         adopt = best < (1.0 - self.cfg.margin) * cur
         jump = np.zeros(n)

@@ -57,9 +57,11 @@ class ControllerNode(GraphNode):
         from std_msgs.msg import Float64MultiArray
 
         from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
+        from spacebot_ros.interfaces import after_step
 
         self.controller = make_controller(ctx.params)
         self.offers = callable(getattr(self.controller, "diagnostics", None))
+        self.after_step = after_step
         self.tau_pub = ctx.publisher("torque_cmd", Float64MultiArray)
         self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
         self.pso_type = PsoState
@@ -96,6 +98,8 @@ class ControllerNode(GraphNode):
         out = self.controller.step(meas, ref)
         self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
         self.state.timed(time.perf_counter() - t0)
+        # the loop's output is out: now what only the next steps and the recorder need
+        self.after_step(self.controller)
         self.saturations += int(np.count_nonzero(out.saturated))
         if self.terms_pub.get_subscription_count():  # recorder-only, after the loop's output
             self.publish_terms(t_ns, out)

@@ -3,7 +3,9 @@
 For each state k (joint_states, base_twist and base_pose paired by stamp) it calls the core
 planner built by the factory and publishes /spacebot/reference (trajectory_msgs/JointTrajectory,
 one point: positions q_d, velocities qdot_d, accelerations qddot_d, stamped with state k's
-time). A planner that offers ``diagnostics()`` (a mapping of IdentifierState fields, or None
+time). With ``run.pipeline_planner`` it is one step ahead: the answer to state k is published
+as the reference of step k+1 (``interfaces.lead_reference``; state 0's answer also as step 0's),
+so the controller answers state k+1 as soon as it arrives and the planner works meanwhile. A planner that offers ``diagnostics()`` (a mapping of IdentifierState fields, or None
 when its identifier did not update) also has its identifier state published on
 /spacebot/identifier_state.
 """
@@ -64,6 +66,7 @@ class PlannerNode(GraphNode):
         from trajectory_msgs.msg import JointTrajectory
 
         from spacebot_ros.factory import make_planner  # here: --help needs no Pinocchio
+        from spacebot_ros.interfaces import lead_reference
 
         self.planner = make_planner(ctx.params)
         self.offers = callable(getattr(self.planner, "diagnostics", None))
@@ -79,6 +82,11 @@ class PlannerNode(GraphNode):
         self.state = PlantStateInput(ctx, self.on_state)
         self.codecs = self.state.codecs
         self.identifier_updates = 0
+        # run.pipeline_planner: the answer to state k serves step k+1 (state 0's also step 0)
+        self.pipeline = bool(ctx.params["run.pipeline_planner"])
+        self.lead = lead_reference
+        self.dt = float(ctx.params["run.dt"])
+        self.steps = int(round(float(ctx.params["run.duration"]) / self.dt))
         self.t_ns = 0
         self.diag_timer = ctx.node.create_timer(1.0, self.publish_diagnostics)  # sim time
 
@@ -87,11 +95,13 @@ class PlannerNode(GraphNode):
         self.ctx.sim_time(t_ns)
         meas = self.state.measurement(t_ns, got)
         ref = self.planner.step(meas)
-        self.ref_pub.publish(
-            self.codecs.reference.encode(t_ns, np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d)))
-        )
-        if self.estimate is not None:
-            self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, self.estimate()))
+        est = self.estimate() if self.estimate is not None else None
+        k = self.ctx.time.step_of(t_ns)
+        if not self.pipeline or k == 0:
+            self.publish(t_ns, ref, est)
+        if self.pipeline and k + 1 < self.steps:  # one step ahead: the reference of step k+1
+            self.publish(t_ns + self.ctx.time.dt_ns,
+                         self.lead(ref, self.ctx.time.t_of(k + 1), self.dt), est)
         self.state.timed(time.perf_counter() - t0)
         self.t_ns = t_ns
         self.ctx.count_cpu()
@@ -100,6 +110,14 @@ class PlannerNode(GraphNode):
             if d:
                 self.ident_pub.publish(identifier_state_msg(self.ident_type, t_ns, d))
                 self.identifier_updates += 1
+
+    def publish(self, t_ns: int, ref: Any, est: Any) -> None:
+        """The reference (and payload estimate) serving step ``t_ns``."""
+        self.ref_pub.publish(
+            self.codecs.reference.encode(t_ns, np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d)))
+        )
+        if self.estimate is not None:
+            self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, est))
 
     def figures(self, interval: bool = False) -> dict[str, Any]:
         return {**self.state.figures(interval), "identifier_updates": self.identifier_updates}

@@ -271,12 +271,12 @@ class PlantNode(GraphNode):
         """State k+1 is integrated: publish it (or end the run after the last step)."""
         self.k += 1
         self.ctx.count_cpu()
-        if self.k % self.diag_every == 0 and self.k < self.steps:
-            self.publish_diagnostics()
         if self.k >= self.steps:
             self.finish_run()
             return
-        self.publish_state(meas)
+        self.publish_state(meas)  # first: the loop waits for it; the 1 Hz status after
+        if self.k % self.diag_every == 0:
+            self.publish_diagnostics()
         now = time.perf_counter()
         if now - self.last_progress >= 1.0:
             self.last_progress = now

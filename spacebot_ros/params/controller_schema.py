@@ -108,5 +108,13 @@ CONTROLLER_PARAMS: dict[str, ParamSpec] = {
     "pso.margin": _d(0.0, "Adopt only if score < (1 - margin) x score in use", 0.0, 1.0),
     "pso.refresh_pbest": _b(True, "Re-score personal bests on the current window"),
     "pso.dhat_filter_tau": _d(0.005, "Low-pass time constant on D-hat (s), 0 = off", 0.0, 10.0),
+    "pso.spread_steps": _i(
+        1,
+        "Control steps one PSO iteration's scoring is spread over (a share of the candidates "
+        "each step, after the step's torque is out; the decision at the last of them); "
+        "1: the whole iteration in the step it falls due. At most pso.period",
+        1,
+        10**6,
+    ),
     "pso.s_max": _d(1.0, "Search box |A|, |b| <= s_max (Table 2: 1)", 0.0, 1e3, True),
 }

@@ -70,6 +70,10 @@ SHARED_PARAMS: dict[str, ParamSpec] = {
     "run.coupling": _s("zoh", "In-process simulator coupling: zoh (the 1 kHz digital loop the "
                        "node graph runs) or continuous (law and adaptive state evaluated at every "
                        "integrator stage, the paper's setting)", ("zoh", "continuous")),
+    "run.pipeline_planner": _b(False, "The planner one step ahead: its answer to state k "
+                               "(q_d advanced by dt qdot_d) is the reference of step k+1, so "
+                               "the torque path is plant -> controller -> plant; the simulator "
+                               "does the same (docs/graph.md, the critical path)"),
     "run.metrics_window": _da([5.0, 40.0], "Window [start, end] (s) of the paper's metrics",
                               0.0, 1e5, length=2),
     "run.name": _s("default", "Scenario name, used in the run id"),

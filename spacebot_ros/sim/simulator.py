@@ -1,7 +1,9 @@
 """In-process simulator (docs/graph.md): plant, planner and controller stepped in one process.
 
 Its loop is step for step the node graph's lockstep loop: the plant reports state k, the planner
-and controller answer with the torque for step k, the plant integrates step k with it held. It
+and controller answer with the torque for step k, the plant integrates step k with it held.
+With ``run.pipeline_planner`` step k takes the reference the planner made from state k-1
+(``interfaces.lead_reference``), as the graph's planner then publishes it one step ahead. It
 writes the same bag topics as the graph and computes the same metrics live.
 """
 
@@ -21,7 +23,7 @@ from spacebot_ros.bag.topics import TOPICS
 from spacebot_ros.bag.writer import RunBag, new_run_dir
 from spacebot_ros.dynamics.plant import Plant
 from spacebot_ros.factory import make_controller, make_planner
-from spacebot_ros.interfaces import Controller, Planner
+from spacebot_ros.interfaces import Controller, Planner, Reference, after_step, lead_reference
 from spacebot_ros.metrics import WindowStats
 from spacebot_ros.params import Params
 from spacebot_ros.runinfo import run_info_json, run_summary_json
@@ -67,6 +69,7 @@ class Simulator:
         self.marker_every = decimation(params.values["viewer"]["rate"], self.dt)
         self.marker_encoder = encode.MarkerArrayEncoder()
         self.coupling = params.shared["run.coupling"]
+        self.pipeline = bool(params.shared["run.pipeline_planner"])
         self.continuous = self.coupling == "continuous"
         # S5: the planner's payload estimate of each step reaches the controller before its
         # torque, as the PayloadEstimate message of the same stamp does in the lockstep graph
@@ -92,11 +95,18 @@ class Simulator:
         start = time.perf_counter()
         last_report = start
         meas = self.plant.measure()
+        ahead: tuple[Reference, Any] | None = None  # planned from the previous state
         try:
             for k in range(self.steps):
                 ref = self.planner.step(meas)
+                est = self.planner.payload_estimate() if self.estimate_link else None
+                if self.pipeline:  # step k takes what state k-1 planned (state 0: its own)
+                    planned = (lead_reference(ref, (k + 1) * self.dt, self.dt), est)
+                    if ahead is not None:
+                        ref, est = ahead
+                    ahead = planned
                 if self.estimate_link:
-                    self.controller.set_payload_estimate(self.planner.payload_estimate())
+                    self.controller.set_payload_estimate(est)
                 err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
                 omega_stats.add(meas.t, [math.degrees(meas.omega0)])
                 mom = self.plant.momentum() if bag is not None else None  # state k
@@ -105,6 +115,7 @@ class Simulator:
                 else:
                     out = self.controller.step(meas, ref)
                     new_meas = None
+                after_step(self.controller)
                 saturations += int(np.count_nonzero(out.saturated))
                 if bag is not None:
                     self._record(bag, k * dt_ns, meas, ref, out.tau, mom)
