@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from spacebot_ros.interfaces import after_step
 from spacebot_ros.compare.stand_in import DEFAULT_TORQUE_LIMIT, build_controller
+from spacebot_ros.interfaces import after_step
 from spacebot_ros.params import Params
 
 

@@ -5,8 +5,9 @@ planner built by the factory and publishes /spacebot/reference (trajectory_msgs/
 one point: positions q_d, velocities qdot_d, accelerations qddot_d, stamped with state k's
 time). With ``run.pipeline_planner`` it is one step ahead: the answer to state k is published
 as the reference of step k+1 (``interfaces.lead_reference``; state 0's answer also as step 0's),
-so the controller answers state k+1 as soon as it arrives and the planner works meanwhile. A planner that offers ``diagnostics()`` (a mapping of IdentifierState fields, or None
-when its identifier did not update) also has its identifier state published on
+so the controller answers state k+1 as soon as it arrives and the planner works meanwhile.
+A planner that offers ``diagnostics()`` (a mapping of IdentifierState fields, or None when
+its identifier did not update) also has its identifier state published on
 /spacebot/identifier_state.
 """
 
