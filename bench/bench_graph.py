@@ -84,6 +84,8 @@ def run(
             n: 100 * reports[n]["cpu_loop_s"] / wall for n in NODES if n in reports
         },
     }
+    if "trace" in plant:
+        row["hops"] = hops(reports)
     if mode == "realtime":
         t = plant["timing"]
         row.update(
@@ -97,6 +99,44 @@ def run(
             }
         )
     return row
+
+
+def hops(reports: dict) -> dict[str, dict[str, float]]:
+    """Per-hop p50 / p99 / max (ms) of the critical path from the nodes' graph.trace marks.
+
+    All marks are time.perf_counter (CLOCK_MONOTONIC), one clock for every process here.
+    """
+    import numpy as np
+
+    tr = {n: {k: np.asarray(v, float) for k, v in r["trace"].items()}
+          for n, r in reports.items() if "trace" in r}
+    p, c = tr["plant"], tr.get("controller")
+    spans = {"plant: publish state (3 topics)": p["pub_end"] - p["pub_start"]}
+    if c is not None:
+        spans.update({
+            "state out -> controller's first input": c["first_input"] - p["pub_start"],
+            "controller: first input -> set complete": c["ready"] - c["first_input"],
+            "controller: set complete -> torque out": c["published"] - c["ready"],
+            "torque out -> plant has it": p["torque_in"] - c["published"],
+            "controller: torque out -> callback done": c["done"] - c["published"],
+        })
+    if (q := tr.get("planner")) is not None:
+        spans.update({
+            "state out -> planner's first input": q["first_input"] - p["pub_start"],
+            "planner: first input -> set complete": q["ready"] - q["first_input"],
+            "planner: set complete -> reference out": q["published"] - q["ready"],
+            "planner: reference out -> callback done": q["done"] - q["published"],
+        })
+    spans["state out -> torque in (latency)"] = p["torque_in"] - p["pub_start"]
+    spans["torque in -> step integrated"] = p["integrated"] - p["torque_in"]
+    out = {}
+    for name, d in spans.items():
+        d = d[np.isfinite(d)] * 1e3
+        if d.size:
+            out[name] = {"p50_ms": float(np.percentile(d, 50)),
+                         "p99_ms": float(np.percentile(d, 99)), "max_ms": float(d.max()),
+                         "n": int(d.size)}
+    return out
 
 
 def fmt(row: dict) -> str:
@@ -116,7 +156,11 @@ def fmt(row: dict) -> str:
         f"{n} {row['cpu_core_percent'][n]:.0f} % ({row['cpu_ms_per_step'][n]:.3f} ms/step)"
         for n in row["cpu_core_percent"]
     )
-    return f"{head}{body}\n{' ' * 10}CPU during the loop: {cpu}"
+    text = f"{head}{body}\n{' ' * 10}CPU during the loop: {cpu}"
+    for name, h in row.get("hops", {}).items():
+        text += (f"\n{' ' * 10}{name:44s} p50 {h['p50_ms']:6.3f}  p99 {h['p99_ms']:6.3f}  "
+                 f"max {h['max_ms']:7.3f} ms")
+    return text
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,8 +173,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", dest="sets", action="append", default=[],
                         help="KEY=VALUE override (repeatable), as bringup's --set")
     parser.add_argument("--modes", default="realtime,lockstep")
+    parser.add_argument("--trace", action="store_true",
+                        help="graph.trace on: print the per-hop breakdown of the critical path")
     parser.add_argument("--recorder", default="off,on", help="off,on | on | off")
     args = parser.parse_args(argv)
+    if args.trace:
+        args.sets.append("/**:graph.trace=true")
     rows = []
     domain = 140 + os.getpid() % 40
     with tempfile.TemporaryDirectory(prefix="bench-graph-") as tmp:

@@ -104,9 +104,14 @@ def realtime(env, tmp_path_factory):
 
 
 # The paper's scheme S4 with the adaptive reactionless planner: their core objects read the
-# base pose and twist, and the planner publishes its identifier state every step.
-ADAPTIVE = {"planner": {"kind": "arns"}, "controller": {"scheme": "s4_pso_elm"}}
-ADAPTIVE_ARGS = ("--set", "planner:kind=arns", "--scheme", "s4_pso_elm")
+# base pose and twist, and the planner publishes its identifier state every step. Also: the
+# planner one step ahead, PSO iterations spread over 7 steps (both also in the simulator), and
+# the state on the three topics instead of loop_state (the default run above takes that).
+ADAPTIVE = {"/**": {"run.pipeline_planner": True}, "planner": {"kind": "arns"},
+            "controller": {"scheme": "s4_pso_elm", "pso.spread_steps": 7}}
+ADAPTIVE_ARGS = ("--set", "planner:kind=arns", "--scheme", "s4_pso_elm",
+                 "--set", "/**:run.pipeline_planner=true", "--set", "controller:pso.spread_steps=7",
+                 "--set", "/**:graph.loop_state=false")
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +131,9 @@ def _simulate(tmp: Path, overrides: dict | None = None):
     from spacebot_ros.params import load_params
     from spacebot_ros.sim.simulator import Simulator
 
-    params = load_params([CONFIG], {"/**": {"run.duration": DURATION}, **(overrides or {})})
+    over = {k: dict(v) for k, v in (overrides or {}).items()}
+    over.setdefault("/**", {})["run.duration"] = DURATION
+    params = load_params([CONFIG], over)
     return Simulator(params).run(tmp)
 
 

@@ -13,6 +13,9 @@
     run:
       name: s2_elm_1khz
       coupling: zoh
+      # the planner one step ahead (its answer to state k serves step k+1, q_d advanced by
+      # dt qdot_d): the torque path is plant -> controller -> plant (docs/graph.md)
+      pipeline_planner: true
 
 plant:
   ros__parameters:

@@ -13,6 +13,9 @@
     run:
       name: s4_pso_elm_1khz
       coupling: zoh
+      # the planner one step ahead (its answer to state k serves step k+1, q_d advanced by
+      # dt qdot_d): the torque path is plant -> controller -> plant (docs/graph.md)
+      pipeline_planner: true
 
 plant:
   ros__parameters:
@@ -54,6 +57,8 @@ controller:
       s_max: 1.0
       # one iteration a second: ~9 ms each, 1 % of the loop (bench/bench_schemes.py)
       period: 1000
+      # an iteration's scoring spread over 50 steps after their torques (~0.25 ms each)
+      spread_steps: 50
       window: 150
       ridge: 0.001
       margin: 0.0

@@ -16,6 +16,9 @@
     run:
       name: s5_model_ct_1khz
       coupling: zoh
+      # the planner one step ahead (its answer to state k serves step k+1, q_d advanced by
+      # dt qdot_d): the torque path is plant -> controller -> plant (docs/graph.md)
+      pipeline_planner: true
 
 plant:
   ros__parameters:
@@ -76,6 +79,8 @@ controller:
       particles: 20
       s_max: 1.0
       period: 1000
+      # an iteration's scoring spread over 50 steps after their torques (~0.25 ms each)
+      spread_steps: 50
       window: 150
       ridge: 0.001
       margin: 0.0

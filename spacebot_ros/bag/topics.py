@@ -43,12 +43,21 @@ class TopicSpec:
     stamp: str = "header"  # where the step time is: "header" (first field), "label",
     # "marker" (the first marker's header: a MarkerArray), "none"
     viewer_only: bool = False  # published by the viewer node (absent with bringup --no-viewer)
+    recorded: bool = True  # False: the loop's own copy of recorded data (loop_state)
 
 
 LOOP_DEPTH = 1000
 DIAGNOSTICS_DEPTH = 10
 
 GRAPH_TOPICS: dict[str, TopicSpec] = {
+    # The plant's state in one message for the planner and the controller (graph.loop_state):
+    # theta, theta_dot, effort (n each), base twist (vx, vy, omega0), base pose (x, y and the
+    # z-rotation quaternion's z, w), labelled with the state stamp like torque_cmd. One
+    # message on the torque's path instead of three; the same values as joint_states,
+    # base_twist and base_pose, so it is not recorded.
+    "loop_state": TopicSpec(
+        "/spacebot/loop_state", "std_msgs/msg/Float64MultiArray", stamp="label", recorded=False
+    ),
     "joint_states": TopicSpec("/spacebot/joint_states", "sensor_msgs/msg/JointState"),
     "base_twist": TopicSpec("/spacebot/base_twist", "geometry_msgs/msg/TwistStamped"),
     "base_pose": TopicSpec("/spacebot/base_pose", "geometry_msgs/msg/PoseStamped"),
@@ -119,7 +128,8 @@ def topics_for_mode(mode: str, viewer: bool = True) -> dict[str, TopicSpec]:
     """The topics a run in ``mode`` ('lockstep', 'realtime' or 'sim') carries (the viewer's
     only when the graph has one)."""
     return {k: s for k, s in GRAPH_TOPICS.items()
-            if (mode != "realtime" or not s.lockstep_only) and (viewer or not s.viewer_only)}
+            if (mode != "realtime" or not s.lockstep_only) and (viewer or not s.viewer_only)
+            and s.recorded}
 
 
 def bag_qos(spec: TopicSpec) -> Qos:

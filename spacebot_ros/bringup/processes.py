@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import queue
 import signal
 import sys
@@ -89,7 +90,8 @@ def overrides_yaml(cfg: Config, extra: Mapping[str, Mapping[str, Any]]) -> str:
     return yaml.safe_dump(doc, default_flow_style=None, sort_keys=True)
 
 
-def popen_node(cmd: list[str], env: dict[str, str]) -> Any:
+def popen_node(cmd: list[str], env: dict[str, str], nice: int = 0) -> Any:
+    """Start a node; ``nice`` > 0 lowers its CPU share (every thread, DDS's too, inherits it)."""
     import subprocess
 
     # A session of its own: a terminal's Ctrl-C reaches bringup only, which then stops the
@@ -103,7 +105,21 @@ def popen_node(cmd: list[str], env: dict[str, str]) -> Any:
         text=True,
         bufsize=1,
         start_new_session=True,
+        preexec_fn=(lambda: lower_cpu_share(nice)) if nice > 0 else None,
     )
+
+
+def lower_cpu_share(nice: int) -> None:
+    """In the child, after its setsid: nice ``nice`` for it and every thread it will start,
+    and for its session's autogroup. With autogroups on (Linux's default), a session is
+    scheduled as one group against the others, so a process nice alone would change nothing
+    against the loop nodes, each in a session of its own."""
+    os.setpriority(os.PRIO_PROCESS, 0, nice)
+    try:
+        with open("/proc/self/autogroup", "w", encoding="ascii") as f:
+            f.write(str(nice))
+    except OSError:  # no autogroups (or not ours to change): the process nice still holds
+        pass
 
 
 def exit_status(proc: Any, wait: float = 2.0) -> str:

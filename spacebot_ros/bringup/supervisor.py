@@ -31,6 +31,10 @@ from spacebot_ros.nodes.wiring import LOOP_NODES, NODES, topic_name
 from spacebot_ros.params import ConfigError
 from spacebot_ros.params.schema import SHARED
 
+# Off the torque's path: they take what CPU the loop leaves (graph.background_nice); so does
+# the planner of a realtime run with run.pipeline_planner (the controller never waits for it).
+OFF_PATH_NODES = ("recorder", "viewer")
+
 
 class Bringup:
     def __init__(self, cfg: Config, args: argparse.Namespace) -> None:
@@ -106,8 +110,14 @@ class Bringup:
         overrides = workdir / "overrides.yaml"
         overrides.write_text(overrides_yaml(self.cfg, extra), encoding="utf-8")
         env = child_env(workdir)
+        shared = {**self.params.shared, **self.cfg.graph}
+        nice = int(shared.get("graph.background_nice", 0))
+        off_path = OFF_PATH_NODES
+        if self.mode == "realtime" and shared.get("run.pipeline_planner"):
+            off_path = (*off_path, "planner")
         for name in self.names:
-            proc = popen_node(node_command(name, self.cfg.files, str(overrides)), env)
+            proc = popen_node(node_command(name, self.cfg.files, str(overrides)), env,
+                              nice if name in off_path else 0)
             child = Child(name, proc)
             self.children[name] = child
             threading.Thread(

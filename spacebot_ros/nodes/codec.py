@@ -152,12 +152,32 @@ class LoopCodecs:
         )
         at = torque.template.find(b"#" * LABEL_DIGITS)
         self.torque = Codec(torque, label_at=at)
+        # loop_state: joint_states' 3n values, base_twist's 3, base_pose's 4, in that order
+        self.state_sizes = (3 * n, 3, 4)
+        state = TemplateEncoder(
+            lambda s, ns, v: encode.float64_array(v, _LABEL_SENTINEL), 3 * n + 7, stamped=False
+        )
+        self.loop_state = Codec(state, label_at=state.template.find(b"#" * LABEL_DIGITS))
         self.clock = Codec(TemplateEncoder(lambda s, ns, v: _clock(_ns(s, ns)), 0))
 
     def pose_bytes(self, t_ns: int, pose: np.ndarray) -> bytes:
         """base_pose as the simulator encodes it: alpha as a z-rotation quaternion."""
-        half = 0.5 * float(pose[2])
-        return self.base_pose.encode(t_ns, (pose[0], pose[1], math.sin(half), math.cos(half)))
+        return self.base_pose.encode(t_ns, pose_values(pose))
+
+    def state_bytes(self, t_ns: int, js: np.ndarray, twist: np.ndarray, pose: np.ndarray) -> bytes:
+        """loop_state: the values of joint_states, base_twist and base_pose in one message."""
+        return self.loop_state.encode(t_ns, np.concatenate((js, twist, pose_values(pose))))
+
+    def split_state(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        """loop_state's values as the three topics' (join keys js, twist, pose)."""
+        a, b, _ = self.state_sizes
+        return {"js": values[:a], "twist": values[a : a + b], "pose": values[a + b :]}
+
+
+def pose_values(pose: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, qz, qw) of base pose (x, y, alpha): alpha as a z-rotation quaternion."""
+    half = 0.5 * float(pose[2])
+    return (pose[0], pose[1], math.sin(half), math.cos(half))
 
 
 def momentum_codec() -> Codec:

@@ -23,8 +23,9 @@ import numpy as np
 
 from spacebot_ros.nodes import diagnostics, runtime
 from spacebot_ros.nodes.convert import f64, set_stamp, stamp_ns
+from spacebot_ros.nodes.qos import loop_qos
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
-from spacebot_ros.nodes.state_input import PlantStateInput
+from spacebot_ros.nodes.state_input import AHEAD_DEPTH, PlantStateInput
 
 DESCRIPTION = (
     "Controller node: plant state and reference in, /spacebot/torque_cmd "
@@ -72,9 +73,26 @@ class ControllerNode(GraphNode):
         # newest. Every controller subscribes (the planner's publisher waits for it).
         self.uses_estimate = callable(getattr(self.controller, "set_payload_estimate", None))
         self.join_estimate = self.uses_estimate and ctx.mode == "lockstep"
-        self.state = PlantStateInput(ctx, self.on_state, with_reference=True,
+        # Realtime with the planner one step ahead: the controller never waits for it. It
+        # answers each state at once with the newest reference it holds for that step or
+        # before, q_d advanced to the step (interfaces.lead_reference); lockstep joins by stamp.
+        self.newest_ref = ctx.mode == "realtime" and bool(ctx.params["run.pipeline_planner"])
+        self.state = PlantStateInput(ctx, self.on_state, with_reference=not self.newest_ref,
                                      extra_keys=("est",) if self.join_estimate else ())
-        ctx.subscription("payload_estimate", PayloadEstimate, self.on_estimate)
+        self.refs: dict[int, Any] = {}  # newest_ref: stamp -> reference values (last few)
+        self.late_references = 0  # newest_ref: states answered with an older step's reference
+        self.no_reference = 0  # newest_ref: states before any reference (not answered)
+        if self.newest_ref:
+            from trajectory_msgs.msg import JointTrajectory
+
+            from spacebot_ros.nodes.convert import LoopInput
+
+            self.ref_in = LoopInput("reference", self.state.codecs.reference, JointTrajectory,
+                                    len(ctx.params["robot.joint_names"]))
+            ctx.subscription("reference", JointTrajectory, self.on_reference,
+                             qos=loop_qos(AHEAD_DEPTH), raw=True)
+        ctx.subscription("payload_estimate", PayloadEstimate, self.on_estimate,
+                         qos=loop_qos(AHEAD_DEPTH))
         self.estimates = 0
         self.codecs = self.state.codecs
         self.terms = ControllerTerms()
@@ -92,12 +110,16 @@ class ControllerNode(GraphNode):
             return
         self.ctx.sim_time(t_ns)
         meas = self.state.measurement(t_ns, got)
-        ref = self.state.reference(t_ns, got)
+        ref = self.reference_for(t_ns) if self.newest_ref else self.state.reference(t_ns, got)
+        if ref is None:
+            self.no_reference += 1
+            return
         if self.join_estimate:
             self.controller.set_payload_estimate(estimate_from(got["est"]))
         out = self.controller.step(meas, ref)
         self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
         self.state.timed(time.perf_counter() - t0)
+        self.state.mark_published(t_ns)
         # the loop's output is out: now what only the next steps and the recorder need
         self.after_step(self.controller)
         self.saturations += int(np.count_nonzero(out.saturated))
@@ -122,6 +144,33 @@ class ControllerNode(GraphNode):
                     "nonfinite_inputs": self.nonfinite,
                 },
             )
+
+    def on_reference(self, raw: bytes) -> None:
+        """newest_ref: keep the last few references by stamp."""
+        got = self.ref_in(raw)
+        if got is None or not np.all(np.isfinite(got[1])):
+            return
+        self.refs[got[0]] = got[1]
+        if len(self.refs) > 4:
+            del self.refs[min(self.refs)]
+
+    def reference_for(self, t_ns: int) -> Any:
+        """newest_ref: the reference of step ``t_ns``, else the newest before it with q_d
+        advanced by its qdot_d to this step (counted late); None before any reference."""
+        from spacebot_ros.nodes.convert import reference_from
+
+        have = [s for s in self.refs if s <= t_ns]
+        if not have:
+            return None
+        s = max(have)
+        ref = reference_from(self.ctx.time, s, self.refs[s])
+        if s == t_ns:
+            return ref
+        self.late_references += 1
+        steps = self.ctx.time.step_of(t_ns) - self.ctx.time.step_of(s)
+        lead = ref.q_d + (steps * self.ctx.time.dt) * ref.qd_d
+        return type(ref)(self.ctx.time.t_of(self.ctx.time.step_of(t_ns)), lead, ref.qd_d,
+                         ref.qdd_d)
 
     def on_estimate(self, msg: Any) -> None:
         """PayloadEstimate in: joined with its state (lockstep) or adopted as the newest."""
@@ -152,6 +201,8 @@ class ControllerNode(GraphNode):
             **self.state.figures(interval),
             "saturated_joint_steps": self.saturations,
             "nonfinite_inputs": self.nonfinite,
+            **({"late_references": self.late_references, "no_reference": self.no_reference}
+               if self.newest_ref else {}),
         }
 
     def publish_diagnostics(self) -> None:

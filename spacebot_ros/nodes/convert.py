@@ -141,7 +141,17 @@ def _torque_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
     return t_ns, np.asarray(msg.data, float)
 
 
+def _loop_state_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
+    from spacebot_ros.nodes.codec import label_stamp
+
+    t_ns = label_stamp(msg.layout.dim[0].label) if msg.layout.dim else None
+    if t_ns is None or len(msg.data) != 3 * n + 7:
+        return None
+    return t_ns, np.asarray(msg.data, float)
+
+
 FALLBACKS = {
+    "loop_state": _loop_state_values,
     "joint_states": _js_values,
     "base_twist": _twist_values,
     "base_pose": _pose_values,
@@ -207,6 +217,7 @@ class StampJoin:
         self.on_complete = on_complete
         self.last_done = -1
         self.dropped = 0
+        self.on_arrival: Callable[[int], None] | None = None  # graph.trace: each message's stamp
 
     def feed(self, key: str, decode: LoopInput) -> Callable[[bytes], None]:
         """A raw-subscription callback adding topic ``key``'s decoded messages."""
@@ -219,6 +230,8 @@ class StampJoin:
         return callback
 
     def add(self, key: str, t_ns: int, msg: Any) -> None:
+        if self.on_arrival is not None:
+            self.on_arrival(t_ns)
         if t_ns <= self.last_done:
             self.dropped += 1
             return

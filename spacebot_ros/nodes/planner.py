@@ -104,6 +104,7 @@ class PlannerNode(GraphNode):
             self.publish(t_ns + self.ctx.time.dt_ns,
                          self.lead(ref, self.ctx.time.t_of(k + 1), self.dt), est)
         self.state.timed(time.perf_counter() - t0)
+        self.state.mark_published(t_ns)
         self.t_ns = t_ns
         self.ctx.count_cpu()
         if self.offers:

@@ -69,6 +69,9 @@ class PlantNode(GraphNode):
         self.dt_ns = ctx.time.dt_ns
         self.initial_alpha = float(p["initial.alpha"])
         self.clock_pub = ctx.publisher("clock", Clock) if self.lockstep else None
+        # graph.loop_state: the state in one message for the planner and the controller
+        self.state_pub = (ctx.publisher("loop_state", Float64MultiArray) if ctx.loop_state
+                          else None)
         self.js_pub = ctx.publisher("joint_states", JointState)
         self.twist_pub = ctx.publisher("base_twist", TwistStamped)
         self.pose_pub = ctx.publisher("base_pose", PoseStamped)
@@ -96,6 +99,9 @@ class PlantNode(GraphNode):
         self.tau_stamp = -1
         self.pending: Measurement | None = None  # realtime: state k+1, integrated, not sent
         self.last_torque_wall = 0.0
+        from spacebot_ros.nodes.trace import PLANT_MARKS
+
+        self.trace = ctx.make_trace(PLANT_MARKS)  # graph.trace: per-step marks, else None
         self.t_start = math.nan
         self.t_end = math.nan
         self.last_progress = 0.0
@@ -210,6 +216,8 @@ class PlantNode(GraphNode):
             and not math.isnan(self.pub_time[step])
         ):
             self.latency[step] = now - self.pub_time[step]
+            if self.trace is not None:
+                self.trace.mark("torque_in", step, now)
         if self.lockstep:
             if not self.started or step != self.k:
                 self.mismatched += 1
@@ -230,6 +238,8 @@ class PlantNode(GraphNode):
             # only the publishing, which leaves the loop nearly the whole period.
             self.fresh[self.k] = True
             self.pending = self.plant.step(tau)
+            if self.trace is not None:
+                self.trace.mark("integrated", step)
 
     def tick(self) -> None:
         """Realtime: the 1 ms tick publishes state k+1, integrated with the torque held."""
@@ -289,13 +299,27 @@ class PlantNode(GraphNode):
         self.ctx.sim_time(t_ns)
         if self.clock_pub is not None:
             self.clock_pub.publish(c.clock.encode(t_ns, ()))
-        js = c.joint_states.encode(t_ns, np.concatenate((meas.theta, meas.theta_dot, meas.effort)))
-        twist = c.base_twist.encode(t_ns, meas.base_twist)
-        pose = c.pose_bytes(t_ns, meas.base_pose)
-        self.pub_time[meas.step] = time.perf_counter()
+        js_values = np.concatenate((meas.theta, meas.theta_dot, meas.effort))
+        if self.state_pub is not None:  # the loop's one message first: the controller waits
+            state = c.state_bytes(t_ns, js_values, meas.base_twist, meas.base_pose)
+            self.pub_time[meas.step] = time.perf_counter()
+            self.state_pub.publish(state)
+        else:
+            twist = c.base_twist.encode(t_ns, meas.base_twist)
+            pose = c.pose_bytes(t_ns, meas.base_pose)
+            self.pub_time[meas.step] = time.perf_counter()
+        js = c.joint_states.encode(t_ns, js_values)
+        if self.state_pub is not None:
+            if self.trace is not None:
+                self.trace.mark("pub_end", meas.step)
+            twist = c.base_twist.encode(t_ns, meas.base_twist)
+            pose = c.pose_bytes(t_ns, meas.base_pose)
         self.js_pub.publish(js)
         self.twist_pub.publish(twist)
         self.pose_pub.publish(pose)
+        if self.trace is not None:
+            self.trace.mark("pub_start", meas.step, self.pub_time[meas.step])
+            self.trace.mark("pub_end", meas.step)
         if self.mom_pub.get_subscription_count():  # recorder-only, and only when it listens
             mom = self.plant.momentum()
             self.mom_pub.publish(
@@ -428,6 +452,7 @@ class PlantNode(GraphNode):
             "faults": self.faults(),
             "timing": self.timing(),
             **self.ctx.loop_cpu(),
+            **({"trace": self.trace.report()} if self.trace is not None else {}),
         }
 
 

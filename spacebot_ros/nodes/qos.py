@@ -20,13 +20,17 @@ def publisher_qos(spec: TopicSpec):
     )
 
 
-def loop_qos():
-    """Loop subscriptions: reliable, the latest sample only (zero-order hold, bags/topics.py)."""
+def loop_qos(depth: int = 1):
+    """Loop subscriptions: reliable, the latest sample only (zero-order hold, bags/topics.py).
+
+    ``depth`` > 1 for what the planner publishes one step ahead (run.pipeline_planner): at
+    state 0 it sends the references of steps 0 and 1 back to back, and the controller's join
+    needs both."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=1,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.VOLATILE,
     )

@@ -24,11 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from spacebot_ros.bag.coverage import MISSING_KEY, StepCoverage, missing_json
-from spacebot_ros.bag.topics import topics_for_mode
+from spacebot_ros.bag.topics import GRAPH_TOPICS, topics_for_mode
 from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
 from spacebot_ros.nodes.codec import LABEL_PREFIX
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
-from spacebot_ros.nodes.wiring import EXIT_FAILED
+from spacebot_ros.nodes.wiring import EXIT_FAILED, STATE_TOPICS
 
 DESCRIPTION = (
     "Recorder node: subscribes to every topic of the run with raw=True and writes "
@@ -146,8 +146,24 @@ class RecorderNode(GraphNode):
         self.io = rclpy.create_node(f"{ctx.node.get_name()}_io", context=ctx.node.context)
         depth = int(p["queue_depth"])
         self.inputs: list[tuple[int, str, Any, Any]] = []
+        # graph.loop_state: the plant's state comes once, as loop_state; its joint_states,
+        # base_twist and base_pose are written from it, by the plant's own codecs (the bytes
+        # the plant publishes on those topics), not taken three times more over DDS
+        self.from_state = ctx.loop_state and all(k in self.specs for k in STATE_TOPICS)
+        if self.from_state:
+            from spacebot_ros.nodes.codec import LoopCodecs
+
+            self.codecs = LoopCodecs(p["robot.joint_names"])
+            self.state_order = {k: i for i, k in enumerate(self.specs) if k in STATE_TOPICS}
+            spec = GRAPH_TOPICS["loop_state"]
+            sub = self.io.create_subscription(
+                _msg_type(spec.msgtype), wiring.topic_name(p, "loop_state"), _never,
+                qos.record_qos(spec, depth), raw=True,
+            )
+            ctx.subscriptions.append(sub)
+            self.inputs.append((-1, "loop_state", label_stamp_ns, sub))
         for order, (key, spec) in enumerate(self.specs.items()):
-            if key == "run_info":
+            if key == "run_info" or (self.from_state and key in STATE_TOPICS):
                 continue
             sub = self.io.create_subscription(
                 _msg_type(spec.msgtype),
@@ -182,8 +198,11 @@ class RecorderNode(GraphNode):
                 if t_ns is None or t_ns < 0:
                     self.unstamped += 1
                     t_ns = self.last_t_ns
-                elif key in PLANT_TOPICS and t_ns > self.last_t_ns:
+                elif (key in PLANT_TOPICS or key == "loop_state") and t_ns > self.last_t_ns:
                     self.last_t_ns = t_ns
+                if key == "loop_state":
+                    batch.extend(self.state_messages(t_ns, raw))
+                    continue
                 batch.append((t_ns, order, key, raw))
         if not batch:
             return
@@ -198,6 +217,21 @@ class RecorderNode(GraphNode):
         self.write_time += time.perf_counter() - t0
         self.last_msg = time.monotonic()
         self.ctx.count_cpu()
+
+    def state_messages(self, t_ns: int, raw: bytes) -> list[tuple[int, int, str, bytes]]:
+        """joint_states, base_twist and base_pose of one loop_state message, as the plant
+        encodes them (a loop_state of a layout not ours is counted unstamped and skipped)."""
+        got = self.codecs.loop_state.decode(raw)
+        if got is None:
+            self.unstamped += 1
+            return []
+        c, parts = self.codecs, self.codecs.split_state(got[1])
+        o = self.state_order
+        return [
+            (t_ns, o["joint_states"], "joint_states", c.joint_states.encode(t_ns, parts["js"])),
+            (t_ns, o["base_twist"], "base_twist", c.base_twist.encode(t_ns, parts["twist"])),
+            (t_ns, o["base_pose"], "base_pose", c.base_pose.encode(t_ns, parts["pose"])),
+        ]
 
     # ------------------------------------------------------------------------ draining
     def on_command(self, words: list[str]) -> None:

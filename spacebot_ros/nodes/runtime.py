@@ -95,6 +95,17 @@ class NodeContext:
     cpu_last: float = 0.0  # ... and after the latest one
     loop_events: int = 0
     _time_cls: Any = None
+    trace: Any = None  # nodes.trace.StepTrace with graph.trace, reported at the end
+
+    def make_trace(self, names: tuple[str, ...]) -> Any:
+        """A StepTrace of ``names`` when graph.trace is on (else None); reported at the end."""
+        if not self.params.get("graph.trace"):
+            return None
+        from spacebot_ros.nodes.trace import StepTrace
+
+        steps = int(round(float(self.params["run.duration"]) / float(self.params["run.dt"])))
+        self.trace = StepTrace(steps, names)
+        return self.trace
 
     @property
     def mode(self) -> str:
@@ -103,6 +114,11 @@ class NodeContext:
     @property
     def with_recorder(self) -> bool:
         return bool(self.params["graph.recorder"])
+
+    @property
+    def loop_state(self) -> bool:
+        """The planner and controller take the state from loop_state (graph.loop_state)."""
+        return bool(self.params.get("graph.loop_state", True))
 
     @property
     def with_viewer(self) -> bool:
@@ -115,7 +131,8 @@ class NodeContext:
             msg_type, topic_name(self.params, key), publisher_qos(spec)
         )
         self.publishers.append(
-            (pub, expected_subscribers(key, self.with_recorder, self.with_viewer) if expect else 0)
+            (pub, expected_subscribers(key, self.with_recorder, self.with_viewer,
+                                       self.loop_state) if expect else 0)
         )
         return pub
 
@@ -381,6 +398,8 @@ def run_node(
                 pass
         impl.close()
         report = impl.report()
+        if ctx.trace is not None:
+            report["trace"] = ctx.trace.report()
         report.update(
             node=section,
             exit_code=ctx.exit_code,

@@ -1,8 +1,10 @@
 """The plant's state as the planner, controller and any other consumer take it.
 
-joint_states, base_twist and base_pose (and, for the controller, the reference stamped with
-the same state) arrive on raw subscriptions, are decoded by the loop codecs and paired by
-stamp (``convert.StampJoin``); a complete set becomes the algorithms' ``Measurement``.
+The state arrives as one /spacebot/loop_state message a step (``graph.loop_state``, the
+default: one message on the torque's path) or as joint_states, base_twist and base_pose; with
+the reference stamped with the same state (the controller) and any extra keys, on raw
+subscriptions, decoded by the loop codecs and paired by stamp (``convert.StampJoin``); a
+complete set becomes the algorithms' ``Measurement``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from spacebot_ros.nodes import convert
 from spacebot_ros.nodes.diagnostics import ComputeTimes
 from spacebot_ros.nodes.runtime import NodeContext
 
+AHEAD_DEPTH = 4  # reader depth of what the planner may send ahead of the state (nodes/qos.py)
 STATE_TOPICS = (("js", "joint_states"), ("twist", "base_twist"), ("pose", "base_pose"))
 
 
@@ -41,20 +44,66 @@ class PlantStateInput:
         names = ctx.params["robot.joint_names"]
         self.codecs = c = LoopCodecs(names)
         n = len(names)
-        self.inputs = convert.plant_inputs(c, n)
-        types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
-        topics = list(STATE_TOPICS)
+        from std_msgs.msg import Float64MultiArray
+
+        self.one_message = ctx.loop_state  # graph.loop_state: the state from loop_state
+        if self.one_message:
+            self.inputs = {
+                "state": convert.LoopInput("loop_state", c.loop_state, Float64MultiArray, n)
+            }
+            types: dict[str, Any] = {"state": Float64MultiArray}
+            topics = [("state", "loop_state")]
+        else:
+            self.inputs = convert.plant_inputs(c, n)
+            types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
+            topics = list(STATE_TOPICS)
         if with_reference:
             self.inputs["ref"] = convert.LoopInput("reference", c.reference, JointTrajectory, n)
             types["ref"] = JointTrajectory
             topics.append(("ref", "reference"))
         self.pose = convert.PoseInput()
         # extra_keys: joined too, fed by the owner through ``self.join.add(key, t_ns, value)``
-        self.join = convert.StampJoin([k for k, _ in topics] + list(extra_keys), on_state)
+        self.on_state = on_state
+        from spacebot_ros.nodes.trace import NODE_MARKS
+
+        self.trace = ctx.make_trace(NODE_MARKS)  # graph.trace: per-step marks, else None
+        self.join = convert.StampJoin(
+            [k for k, _ in topics] + list(extra_keys),
+            self._traced if self.trace is not None or self.one_message else on_state,
+        )
+        if self.trace is not None:
+            self.join.on_arrival = lambda t_ns: self.trace.mark(
+                "first_input", ctx.time.step_of(t_ns)
+            )
+        from spacebot_ros.nodes.qos import loop_qos
+
+        # Lockstep with the planner one step ahead: the controller answers state k+1 before
+        # the planner has taken state k, so the plant's next state may come while one waits:
+        # keep both (realtime: the newest only, a late state is not worth answering)
+        behind = ctx.mode == "lockstep" and bool(ctx.params["run.pipeline_planner"])
         for key, topic in topics:
-            ctx.subscription(topic, types[key], self.join.feed(key, self.inputs[key]), raw=True)
+            depth = AHEAD_DEPTH if key == "ref" or behind else 1
+            ctx.subscription(topic, types[key], self.join.feed(key, self.inputs[key]),
+                             qos=loop_qos(depth), raw=True)
         self.compute = ComputeTimes()  # whole run
         self.interval = ComputeTimes()  # since the last /diagnostics message
+
+    def _traced(self, t_ns: int, got: dict[str, Any]) -> None:
+        """A complete set: loop_state split into the three topics' values; trace marks."""
+        if self.one_message:
+            got.update(self.codecs.split_state(got.pop("state")))
+        if self.trace is None:
+            self.on_state(t_ns, got)
+            return
+        k = self.ctx.time.step_of(t_ns)
+        self.trace.mark("ready", k)
+        self.on_state(t_ns, got)
+        self.trace.mark("done", k)
+
+    def mark_published(self, t_ns: int) -> None:
+        """graph.trace: the loop output answering state ``t_ns`` is out."""
+        if self.trace is not None:
+            self.trace.mark("published", self.ctx.time.step_of(t_ns))
 
     def measurement(self, t_ns: int, got: dict[str, Any]) -> Any:
         """The Measurement of state ``t_ns`` from its decoded set."""

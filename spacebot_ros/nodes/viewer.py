@@ -87,9 +87,18 @@ class ViewerNode(GraphNode):
         self.depth = int(p["queue_depth"])
         self.types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
         self.subs: dict[str, Any] = {}
-        for key, topic in STATE_KEYS:
-            self.subs[key] = self._subscribe(topic, self.types[key])
-            ctx.subscriptions.append(self.subs[key])  # waited for at start-up
+        # graph.loop_state: the state once, as loop_state, split (and, for the live view,
+        # encoded as the plant encodes its three topics); else the three topics
+        self.from_state = ctx.loop_state
+        if self.from_state:
+            from std_msgs.msg import Float64MultiArray
+
+            self.subs["state"] = self._subscribe("loop_state", Float64MultiArray)
+            ctx.subscriptions.append(self.subs["state"])
+        else:
+            for key, topic in STATE_KEYS:
+                self.subs[key] = self._subscribe(topic, self.types[key])
+                ctx.subscriptions.append(self.subs[key])  # waited for at start-up
         self.last_step = -1  # newest state step taken
         self.markers = 0
         self.draw_time = 0.0
@@ -128,6 +137,8 @@ class ViewerNode(GraphNode):
 
             self.subs["ref"] = self._subscribe("reference", JointTrajectory)
             self.subs["tau"] = self._subscribe("torque_cmd", Float64MultiArray)
+        if self.from_state:
+            self._poll_state(live)
         for key, topic in (*STATE_KEYS, *LIVE_EXTRA):
             sub = self.subs.get(key)
             if sub is None:
@@ -149,6 +160,29 @@ class ViewerNode(GraphNode):
         self.draw_time += time.perf_counter() - t0
         if self.drain_steps is not None:
             self.check_drained()
+
+    def _poll_state(self, live: Any) -> None:
+        """loop_state messages: draw the due states; the live view gets the three topics."""
+        c = self.codecs
+        for raw in self._take(self.subs["state"]):
+            got = c.loop_state.decode(raw)
+            if got is None:
+                continue
+            t_ns, values = got
+            step = t_ns // self.dt_ns
+            self.last_step = max(self.last_step, step)
+            due, live_due = step % self.every == 0, live is not None and step % self.live_every == 0
+            if not (due or live_due):
+                continue
+            parts = c.split_state(values)
+            if live_due:
+                for key, topic in STATE_KEYS:
+                    if topic in live.channels:
+                        codec = {"js": c.joint_states, "twist": c.base_twist,
+                                 "pose": c.base_pose}[key]
+                        live.log(topic, t_ns, codec.encode(t_ns, parts[key]))
+            if due:
+                self.draw(t_ns, parts)
 
     def _torque_stamp(self, raw: bytes) -> int | None:
         got = self.codecs.torque.decode(raw)

@@ -17,6 +17,9 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 # package's topics). A node is ready when each of its publishers has matched every subscriber
 # node listed here and each of its subscriptions has matched a publisher.
 WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
+    # graph.loop_state (the default): the state in one message; the three state topics are
+    # then for other listeners (ros2 topic echo, your nodes): the recorder writes them from it
+    "loop_state": ("plant", ("planner", "controller", "recorder", "viewer")),
     "joint_states": ("plant", ("planner", "controller", "recorder", "viewer")),
     # The minimal wiring sends twist to the planner and pose to the recorder only; the
     # planners and controllers read both (Measurement), so both go to both (docs/graph.md).
@@ -37,10 +40,20 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
-def expected_subscribers(topic_key: str, with_recorder: bool, with_viewer: bool = False) -> int:
+STATE_TOPICS = ("joint_states", "base_twist", "base_pose")
+
+
+def expected_subscribers(
+    topic_key: str, with_recorder: bool, with_viewer: bool = False, loop_state: bool = True
+) -> int:
     """How many of our nodes subscribe to ``topic_key`` (the recorder and the viewer only if
-    the graph has them)."""
+    the graph has them). With ``loop_state`` every one of them takes the state from
+    loop_state, and none the three state topics; without, the other way round."""
     _, subs = WIRING[topic_key]
+    if (topic_key == "loop_state" and not loop_state) or (
+        loop_state and topic_key in STATE_TOPICS
+    ):
+        return 0
     return sum(1 for s in subs
                if (with_recorder or s != "recorder") and (with_viewer or s != "viewer"))
 

@@ -131,6 +131,27 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         0.0,
         86400.0,
     ),
+    "graph.background_nice": _i(
+        10,
+        "bringup starts the nodes off the torque's path (recorder, viewer) at this nice "
+        "value: on a busy machine the loop gets the CPU first, and they take what it leaves "
+        "(the normal scheduler never starves them: the recorder still gets every message, "
+        "its queue absorbs the backlog); 0: the same share as the loop",
+        0,
+        19,
+    ),
+    "graph.loop_state": _b(
+        True,
+        "The plant also publishes its state as one /spacebot/loop_state message a step, and "
+        "the planner and controller take it from there (one message on the torque's path, "
+        "not three); false: they join joint_states, base_twist and base_pose (a plant of "
+        "your own that publishes only those)",
+    ),
+    "graph.trace": _b(
+        False,
+        "Benchmarks: every loop node keeps per-step wall-clock marks (inputs in, output out) "
+        "and reports them, for bench/bench_graph.py's per-hop breakdown (nodes/trace.py)",
+    ),
     "graph.torque_timeout": _d(
         0.05,
         "Realtime: seconds without a new finite torque after which the plant's "
