@@ -2,7 +2,8 @@
 stays bit-for-bit equal to the in-process simulator with scheme S5 (issue 11).
 
 One lockstep run of 2 s (ARNS payload planner + S5 1 kHz preset), the simulator on the same
-parameters. The estimate topic carries one message per step, stamped with its state, and its
+parameters. The estimate topic carries one message per step, stamped with the step it serves
+(the preset runs the planner one step ahead: state k-1's estimate serves step k), and its
 values are the planner's (valid from the warm-up on, mass near the truth by the end).
 """
 
@@ -41,7 +42,18 @@ def simulated(tmp_path_factory):
 
     params = load_params([CONFIG, *FILES], {"/**": {"run.duration": DURATION}})
     sim = Simulator(params)
-    return sim, sim.run(tmp_path_factory.mktemp("sim_s5"))
+    estimates = []  # the planner's estimate after each state (what the graph's planner sends)
+    own = sim.planner.payload_estimate
+
+    def recording():  # noqa: ANN202
+        est = own()
+        estimates.append(est)
+        return est
+
+    sim.planner.payload_estimate = recording
+    res = sim.run(tmp_path_factory.mktemp("sim_s5"))
+    sim.estimates = estimates
+    return sim, res
 
 
 def test_lockstep_s5_is_the_simulators_bit_for_bit(graph, simulated) -> None:
@@ -72,11 +84,14 @@ def test_payload_estimate_is_published_every_step_and_recorded(graph, simulated)
     valid = np.array([m.valid for _, m in msgs])
     assert not valid[0] and valid[-1]  # the warm-up, then valid
     sim, _ = simulated
-    last = sim.planner.payload_estimate()
-    m = msgs[-1][1]
-    assert m.mass == last["mass"] and m.inertia == last["inertia"]
-    assert list(m.first_moment) == list(last["first_moment"])
-    assert abs(m.mass - 20.0) < 1.0
+    # run.pipeline_planner (the preset): the estimate serving step k is the one of state k-1
+    # (state 0's serves steps 0 and 1), as the reference is
+    assert sim.params.shared["run.pipeline_planner"]
+    for k in (0, 1, STEPS // 2, STEPS - 1):
+        est, m = sim.estimates[max(k - 1, 0)], msgs[k][1]
+        assert m.mass == est["mass"] and m.inertia == est["inertia"], k
+        assert list(m.first_moment) == list(est["first_moment"]), k
+    assert abs(msgs[-1][1].mass - 20.0) < 1.0
 
 
 def test_analyze_draws_the_estimate_against_the_truth(graph, tmp_path) -> None:
