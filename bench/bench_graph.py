@@ -1,15 +1,22 @@
-"""Benchmark of the ROS 2 node graph (issue 5): realtime loop figures and lockstep speed.
+"""Benchmark of the ROS 2 node graph: realtime loop figures and lockstep speed, per scenario.
 
-For each mode, with and without the recorder, runs ``spacebot-bringup`` on the default
-scenario and reports what its result JSON says: realtime - achieved rate, state->torque
-latency p50/p99/max, fraction of stale steps; lockstep - real-time factor; both - CPU per
-process during the loop (start-up excluded). The load average before each run is printed:
-on a shared machine it says how idle "idle" was.
+For each mode, with and without the recorder, runs ``spacebot-bringup`` on config/default.yaml
+plus the scenario files given (``-p``, ``--set``) and reports what its result JSON says:
+realtime - achieved rate, state->torque latency p50/p99/max, fraction of stale steps;
+lockstep - real-time factor; both - CPU per process during the loop (start-up excluded) and the
+paper's tables over run.metrics_window (RMS error, omega0), so a realtime run can be held
+against the lockstep one. ``--trace`` turns on graph.trace and prints where the state->torque
+time goes, hop by hop (plant publish, DDS to the controller, its compute, DDS back, and the
+planner's share). The load average before each run is printed: on a shared machine it says
+how idle "idle" was.
 
-Targets (issue 5): realtime >= 99 % fresh steps and p99 <= 1 ms with priority on an otherwise
-idle machine; lockstep real-time factor >= 1.0 with the recorder on.
+Targets: the default scenario >= 99.9 % fresh, p99 <= 0.5 ms; ARNS payload + S4 / S5 1 kHz
+>= 99.5 % fresh, p99 <= 0.8 ms, max <= 3 ms, >= 999 Hz; lockstep with the recorder
+RTF >= 2 (default) and >= 1.5 (proposed); idle 2-core machine, recorder on, 10 s.
 
     python bench/bench_graph.py [--duration 10] [--repeat 1] [--json out.json]
+    python bench/bench_graph.py --trace --recorder on -p config/planner_arns_payload.yaml \
+        -p config/schemes/s4_pso_elm_1khz.yaml
 """
 
 from __future__ import annotations
@@ -84,6 +91,17 @@ def run(
             n: 100 * reports[n]["cpu_loop_s"] / wall for n in NODES if n in reports
         },
     }
+    m = res.get("metrics", {})
+    if m.get("tracking_error_deg", {}).get("count"):
+        row["tables"] = {  # the paper's Tables 4 and 5-6 over run.metrics_window
+            "rms_error_deg": m["tracking_error_deg"]["rms"],
+            "omega0_mean_abs_deg_s": m["omega0_deg_s"]["mean_abs"][0],
+            "omega0_rms_deg_s": m["omega0_deg_s"]["rms"][0],
+            "window_s": m["window_s"],
+        }
+    ctrl = reports.get("controller", {})
+    if "late_references" in ctrl:
+        row["late_references"] = ctrl["late_references"]
     if "trace" in plant:
         row["hops"] = hops(reports)
     if mode == "realtime":
@@ -157,6 +175,14 @@ def fmt(row: dict) -> str:
         for n in row["cpu_core_percent"]
     )
     text = f"{head}{body}\n{' ' * 10}CPU during the loop: {cpu}"
+    if "tables" in row:
+        t = row["tables"]
+        rms = " / ".join(f"{v:.4f}" for v in t["rms_error_deg"])
+        text += (f"\n{' ' * 10}tables: RMS error {rms} deg, mean|omega0| "
+                 f"{t['omega0_mean_abs_deg_s']:.4f} deg/s, RMS omega0 {t['omega0_rms_deg_s']:.4f}")
+    if "late_references" in row:
+        text += f"\n{' ' * 10}states answered with an older step's reference: " \
+                f"{row['late_references']}"
     for name, h in row.get("hops", {}).items():
         text += (f"\n{' ' * 10}{name:44s} p50 {h['p50_ms']:6.3f}  p99 {h['p99_ms']:6.3f}  "
                  f"max {h['max_ms']:7.3f} ms")

@@ -8,11 +8,12 @@ a user-defined planner or controller plugs into both by implementing them (READM
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from spacebot_ros.dynamics.plant import Measurement
+if TYPE_CHECKING:  # at run time the seams need no Pinocchio (a node's --help imports them)
+    from spacebot_ros.dynamics.plant import Measurement
 
 
 @dataclass
