@@ -42,6 +42,7 @@ def run(
     tmp: Path,
     files: list[str] = (),
     sets: list[str] = (),
+    priority: int = 0,
 ) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
@@ -56,6 +57,8 @@ def run(
         str(CONFIG),
         *[a for f in files for a in ("-p", f)],
         *[a for kv in sets for a in ("--set", kv)],
+        "--priority",
+        str(priority),
         "--mode",
         mode,
         "--duration",
@@ -102,6 +105,7 @@ def run(
     ctrl = reports.get("controller", {})
     if "late_references" in ctrl:
         row["late_references"] = ctrl["late_references"]
+        row["late_by_steps"] = ctrl.get("late_by_steps")
     if "trace" in plant:
         row["hops"] = hops(reports)
     if mode == "realtime":
@@ -182,7 +186,8 @@ def fmt(row: dict) -> str:
                  f"{t['omega0_mean_abs_deg_s']:.4f} deg/s, RMS omega0 {t['omega0_rms_deg_s']:.4f}")
     if "late_references" in row:
         text += f"\n{' ' * 10}states answered with an older step's reference: " \
-                f"{row['late_references']}"
+                f"{row['late_references']} (late by 1 / 2 / 3 / >=4 steps: " \
+                f"{row.get('late_by_steps')})"
     for name, h in row.get("hops", {}).items():
         text += (f"\n{' ' * 10}{name:44s} p50 {h['p50_ms']:6.3f}  p99 {h['p99_ms']:6.3f}  "
                  f"max {h['max_ms']:7.3f} ms")
@@ -199,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", dest="sets", action="append", default=[],
                         help="KEY=VALUE override (repeatable), as bringup's --set")
     parser.add_argument("--modes", default="realtime,lockstep")
+    parser.add_argument("--priority", type=int, default=0,
+                        help="bringup --priority (realtime: SCHED_FIFO of the loop threads)")
     parser.add_argument("--trace", action="store_true",
                         help="graph.trace on: print the per-hop breakdown of the critical path")
     parser.add_argument("--recorder", default="off,on", help="off,on | on | off")
@@ -213,7 +220,7 @@ def main(argv: list[str] | None = None) -> int:
                 for record in [r == "on" for r in args.recorder.split(",")]:
                     domain += 1
                     row = run(mode, record, args.duration, domain, Path(tmp), args.files,
-                              args.sets)
+                              args.sets, args.priority)
                     rows.append(row)
                     print(fmt(row), flush=True)
     if args.json:

@@ -31,8 +31,10 @@ from spacebot_ros.nodes.wiring import LOOP_NODES, NODES, topic_name
 from spacebot_ros.params import ConfigError
 from spacebot_ros.params.schema import SHARED
 
-# Off the torque's path: they take what CPU the loop leaves (graph.background_nice); so does
-# the planner of a realtime run with run.pipeline_planner (the controller never waits for it).
+# Off the torque's path: in realtime they take what CPU the loop leaves (graph.background_nice).
+# Not the planner, even one step ahead: a reference that comes late is a worse one (measured:
+# ARNS + S4 with the planner at nice 10 answered 7 400 of 10 000 states with an older step's
+# reference and tracked 3x worse than at nice 0).
 OFF_PATH_NODES = ("recorder", "viewer")
 
 
@@ -112,12 +114,12 @@ class Bringup:
         env = child_env(workdir)
         shared = {**self.params.shared, **self.cfg.graph}
         nice = int(shared.get("graph.background_nice", 0))
-        off_path = OFF_PATH_NODES
-        if self.mode == "realtime" and shared.get("run.pipeline_planner"):
-            off_path = (*off_path, "planner")
+        # realtime only: lockstep's results do not depend on who gets the CPU first, and a
+        # recorder kept back there would only make the run end later
+        nices = {name: nice for name in OFF_PATH_NODES} if self.mode == "realtime" else {}
         for name in self.names:
             proc = popen_node(node_command(name, self.cfg.files, str(overrides)), env,
-                              nice if name in off_path else 0)
+                              nices.get(name, 0))
             child = Child(name, proc)
             self.children[name] = child
             threading.Thread(

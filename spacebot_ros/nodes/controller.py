@@ -82,6 +82,7 @@ class ControllerNode(GraphNode):
         self.refs: dict[int, Any] = {}  # newest_ref: stamp -> reference values (last few)
         self.late_references = 0  # newest_ref: states answered with an older step's reference
         self.no_reference = 0  # newest_ref: states before any reference (not answered)
+        self.late_by = [0, 0, 0, 0]  # newest_ref: late by 1, 2, 3, >= 4 steps
         if self.newest_ref:
             from trajectory_msgs.msg import JointTrajectory
 
@@ -168,6 +169,7 @@ class ControllerNode(GraphNode):
             return ref
         self.late_references += 1
         steps = self.ctx.time.step_of(t_ns) - self.ctx.time.step_of(s)
+        self.late_by[min(steps, len(self.late_by)) - 1] += 1
         lead = ref.q_d + (steps * self.ctx.time.dt) * ref.qd_d
         return type(ref)(self.ctx.time.t_of(self.ctx.time.step_of(t_ns)), lead, ref.qd_d,
                          ref.qdd_d)
@@ -201,8 +203,8 @@ class ControllerNode(GraphNode):
             **self.state.figures(interval),
             "saturated_joint_steps": self.saturations,
             "nonfinite_inputs": self.nonfinite,
-            **({"late_references": self.late_references, "no_reference": self.no_reference}
-               if self.newest_ref else {}),
+            **({"late_references": self.late_references, "no_reference": self.no_reference,
+                "late_by_steps": list(self.late_by)} if self.newest_ref else {}),
         }
 
     def publish_diagnostics(self) -> None:

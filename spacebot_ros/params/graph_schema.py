@@ -133,8 +133,9 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
     ),
     "graph.background_nice": _i(
         10,
-        "bringup starts the nodes off the torque's path (recorder, viewer) at this nice "
-        "value: on a busy machine the loop gets the CPU first, and they take what it leaves "
+        "Realtime runs: bringup starts the nodes off the torque's path (recorder, viewer) at "
+        "this nice value (process and session autogroup): on a busy machine the loop gets the "
+        "CPU first, and they take what it leaves "
         "(the normal scheduler never starves them: the recorder still gets every message, "
         "its queue absorbs the backlog); 0: the same share as the loop",
         0,
