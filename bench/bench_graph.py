@@ -133,7 +133,7 @@ def hops(reports: dict) -> dict[str, dict[str, float]]:
     tr = {n: {k: np.asarray(v, float) for k, v in r["trace"].items()}
           for n, r in reports.items() if "trace" in r}
     p, c = tr["plant"], tr.get("controller")
-    spans = {"plant: publish state (3 topics)": p["pub_end"] - p["pub_start"]}
+    spans = {"plant: publish the state": p["pub_end"] - p["pub_start"]}
     if c is not None:
         spans.update({
             "state out -> controller's first input": c["first_input"] - p["pub_start"],

@@ -304,22 +304,24 @@ class PlantNode(GraphNode):
             state = c.state_bytes(t_ns, js_values, meas.base_twist, meas.base_pose)
             self.pub_time[meas.step] = time.perf_counter()
             self.state_pub.publish(state)
-        else:
+            self._trace_published(meas.step)
+            # the recorder writes these three from loop_state: sent only while someone else
+            # (ros2 topic echo, a node of yours) listens
+            if self.js_pub.get_subscription_count():
+                self.js_pub.publish(c.joint_states.encode(t_ns, js_values))
+            if self.twist_pub.get_subscription_count():
+                self.twist_pub.publish(c.base_twist.encode(t_ns, meas.base_twist))
+            if self.pose_pub.get_subscription_count():
+                self.pose_pub.publish(c.pose_bytes(t_ns, meas.base_pose))
+        else:  # graph.loop_state false: the loop takes the three topics
+            js = c.joint_states.encode(t_ns, js_values)
             twist = c.base_twist.encode(t_ns, meas.base_twist)
             pose = c.pose_bytes(t_ns, meas.base_pose)
             self.pub_time[meas.step] = time.perf_counter()
-        js = c.joint_states.encode(t_ns, js_values)
-        if self.state_pub is not None:
-            if self.trace is not None:
-                self.trace.mark("pub_end", meas.step)
-            twist = c.base_twist.encode(t_ns, meas.base_twist)
-            pose = c.pose_bytes(t_ns, meas.base_pose)
-        self.js_pub.publish(js)
-        self.twist_pub.publish(twist)
-        self.pose_pub.publish(pose)
-        if self.trace is not None:
-            self.trace.mark("pub_start", meas.step, self.pub_time[meas.step])
-            self.trace.mark("pub_end", meas.step)
+            self.js_pub.publish(js)
+            self.twist_pub.publish(twist)
+            self.pose_pub.publish(pose)
+            self._trace_published(meas.step)
         if self.mom_pub.get_subscription_count():  # recorder-only, and only when it listens
             mom = self.plant.momentum()
             self.mom_pub.publish(
@@ -337,6 +339,12 @@ class PlantNode(GraphNode):
                 )
             )
         self.omega0 = meas.omega0
+
+    def _trace_published(self, step: int) -> None:
+        """graph.trace: state ``step`` is out on the loop's topic(s)."""
+        if self.trace is not None:
+            self.trace.mark("pub_start", step, self.pub_time[step])
+            self.trace.mark("pub_end", step)
 
     # ------------------------------------------------------------------------ reporting
     def timing(self, lo: int = 0, hi: int | None = None) -> dict[str, Any]:
