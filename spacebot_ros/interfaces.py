@@ -58,15 +58,17 @@ def after_step(controller: object) -> None:
         hook()
 
 
-def lead_reference(ref: Reference, t: float, dt: float) -> Reference:
+def lead_reference(ref: Reference, t: float, dt: float, steps: int = 1) -> Reference:
     """The reference of step k, planned from state k-1 (``run.pipeline_planner``).
 
     With the planner one step ahead, its answer to state k-1 serves step k: q_d advanced by
     dt qdot_d (what every planner's integrator q_d(k+1) = q_d(k) + dt qdot_d(k) gives),
     qdot_d and qddot_d held, stamped with step k's time ``t``. The torque path is then plant ->
-    controller -> plant; the planner works while the controller answers.
+    controller -> plant; the planner works while the controller answers. ``steps`` > 1: a
+    realtime controller whose newest reference is older advances it that many steps.
     """
-    return Reference(t, ref.q_d + dt * ref.qd_d, ref.qd_d.copy(), ref.qdd_d.copy())
+    lead = ref.q_d + dt * ref.qd_d if steps == 1 else ref.q_d + (steps * dt) * ref.qd_d
+    return Reference(t, lead, ref.qd_d.copy(), ref.qdd_d.copy())
 
 
 def saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -265,6 +265,20 @@ def test_realtime_run_reports_rate_latency_and_stale_steps(realtime):
     assert 0 <= int(diags[-1]["stale_steps_total"]) <= STEPS
 
 
+def test_realtime_controller_never_waits_for_a_planner_one_step_ahead(env, tmp_path):
+    """Realtime with run.pipeline_planner: each state is answered with the newest reference
+    held (late ones counted by age), the run completes and every torque is finite."""
+    run = run_bringup(tmp_path, "--duration", "1.0", "--mode", "realtime",
+                      "--set", "/**:run.pipeline_planner=true", env=env)
+    _ok(run)
+    ctrl = run.result["reports"]["controller"]
+    assert ctrl["late_references"] == sum(ctrl["late_by_steps"]) <= ctrl["steps"]
+    assert ctrl["steps"] > 0
+    tau = bag_decoded(run.bag, GRAPH_TOPICS["torque_cmd"].name)
+    assert 0 < len(tau) <= 1000
+    assert all(np.all(np.isfinite(m.data)) for _, m in tau)
+
+
 # ---------------------------------------------------------------------- interface package
 
 

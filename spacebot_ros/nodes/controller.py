@@ -58,11 +58,12 @@ class ControllerNode(GraphNode):
         from std_msgs.msg import Float64MultiArray
 
         from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
-        from spacebot_ros.interfaces import after_step
+        from spacebot_ros.interfaces import after_step, lead_reference
 
         self.controller = make_controller(ctx.params)
         self.offers = callable(getattr(self.controller, "diagnostics", None))
         self.after_step = after_step
+        self.lead = lead_reference
         self.tau_pub = ctx.publisher("torque_cmd", Float64MultiArray)
         self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
         self.pso_type = PsoState
@@ -168,11 +169,10 @@ class ControllerNode(GraphNode):
         if s == t_ns:
             return ref
         self.late_references += 1
-        steps = self.ctx.time.step_of(t_ns) - self.ctx.time.step_of(s)
+        time_ = self.ctx.time
+        steps = time_.step_of(t_ns) - time_.step_of(s)
         self.late_by[min(steps, len(self.late_by)) - 1] += 1
-        lead = ref.q_d + (steps * self.ctx.time.dt) * ref.qd_d
-        return type(ref)(self.ctx.time.t_of(self.ctx.time.step_of(t_ns)), lead, ref.qd_d,
-                         ref.qdd_d)
+        return self.lead(ref, time_.t_of(time_.step_of(t_ns)), time_.dt, steps)
 
     def on_estimate(self, msg: Any) -> None:
         """PayloadEstimate in: joined with its state (lockstep) or adopted as the newest."""
