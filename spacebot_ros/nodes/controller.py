@@ -8,6 +8,12 @@ and /spacebot/controller_terms (spacebot_msgs/ControllerTerms from ControlOutput
 controller that offers ``diagnostics()`` (PsoState fields, or None) also has it published on
 /spacebot/pso_state.
 
+The torque goes out first; then the controller's ``after_step()`` (S4's PSO scoring, spread
+over steps) and the recorder-only terms. With ``run.pipeline_planner`` in realtime the
+controller does not join the reference by stamp: it answers each state at once with the newest
+reference it holds for that step or before, q_d advanced to the step, and counts the late ones
+(``late_references``, ``late_by_steps``); lockstep always joins by stamp.
+
 A state or reference holding a NaN or infinite value is skipped (counted as
 ``nonfinite_inputs``): no torque answers it, so the plant's watchdog (realtime) or its stall
 timeout (lockstep) takes over rather than a command computed from garbage.
@@ -22,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from spacebot_ros.nodes import diagnostics, runtime
-from spacebot_ros.nodes.convert import f64, set_stamp, stamp_ns
+from spacebot_ros.nodes.convert import f64, reference_from, set_stamp, stamp_ns
 from spacebot_ros.nodes.qos import loop_qos
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import AHEAD_DEPTH, PlantStateInput
@@ -159,8 +165,6 @@ class ControllerNode(GraphNode):
     def reference_for(self, t_ns: int) -> Any:
         """newest_ref: the reference of step ``t_ns``, else the newest before it with q_d
         advanced by its qdot_d to this step (counted late); None before any reference."""
-        from spacebot_ros.nodes.convert import reference_from
-
         have = [s for s in self.refs if s <= t_ns]
         if not have:
             return None

@@ -28,7 +28,7 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS, topics_for_mode
 from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
 from spacebot_ros.nodes.codec import LABEL_PREFIX
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
-from spacebot_ros.nodes.wiring import EXIT_FAILED, STATE_TOPICS
+from spacebot_ros.nodes.wiring import EXIT_FAILED, STATE_TOPIC_KEYS
 
 DESCRIPTION = (
     "Recorder node: subscribes to every topic of the run with raw=True and writes "
@@ -149,12 +149,12 @@ class RecorderNode(GraphNode):
         # graph.loop_state: the plant's state comes once, as loop_state; its joint_states,
         # base_twist and base_pose are written from it, by the plant's own codecs (the bytes
         # the plant publishes on those topics), not taken three times more over DDS
-        self.from_state = ctx.loop_state and all(k in self.specs for k in STATE_TOPICS)
+        self.from_state = ctx.loop_state and all(k in self.specs for k in STATE_TOPIC_KEYS)
         if self.from_state:
             from spacebot_ros.nodes.codec import LoopCodecs
 
             self.codecs = LoopCodecs(p["robot.joint_names"])
-            self.state_order = {k: i for i, k in enumerate(self.specs) if k in STATE_TOPICS}
+            self.state_order = {k: i for i, k in enumerate(self.specs) if k in STATE_TOPIC_KEYS}
             spec = GRAPH_TOPICS["loop_state"]
             sub = self.io.create_subscription(
                 _msg_type(spec.msgtype), wiring.topic_name(p, "loop_state"), _never,
@@ -163,7 +163,7 @@ class RecorderNode(GraphNode):
             ctx.subscriptions.append(sub)
             self.inputs.append((-1, "loop_state", label_stamp_ns, sub))
         for order, (key, spec) in enumerate(self.specs.items()):
-            if key == "run_info" or (self.from_state and key in STATE_TOPICS):
+            if key == "run_info" or (self.from_state and key in STATE_TOPIC_KEYS):
                 continue
             sub = self.io.create_subscription(
                 _msg_type(spec.msgtype),

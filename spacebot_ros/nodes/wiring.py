@@ -40,7 +40,8 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
-STATE_TOPICS = ("joint_states", "base_twist", "base_pose")
+# The three topics of the plant's state (their keys in GRAPH_TOPICS); loop_state carries all three
+STATE_TOPIC_KEYS = ("joint_states", "base_twist", "base_pose")
 
 
 def expected_subscribers(
@@ -51,7 +52,7 @@ def expected_subscribers(
     loop_state, and none the three state topics; without, the other way round."""
     _, subs = WIRING[topic_key]
     if (topic_key == "loop_state" and not loop_state) or (
-        loop_state and topic_key in STATE_TOPICS
+        loop_state and topic_key in STATE_TOPIC_KEYS
     ):
         return 0
     return sum(1 for s in subs
