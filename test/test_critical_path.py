@@ -157,3 +157,26 @@ def test_scheme_settings_carry_spread_steps_from_the_parameters() -> None:
     scheme = scheme_from_params(p.node("controller"))
     assert scheme.pso.spread_steps == 50
     assert replace(scheme.pso, spread_steps=1) != scheme.pso
+
+
+def test_background_nodes_start_niced_with_their_session_autogroup() -> None:
+    """graph.background_nice: the child's own nice and, where Linux has autogroups, its new
+    session's (each node has a session of its own, so a process nice alone does nothing)."""
+    import os
+    import sys
+    from pathlib import Path
+
+    from spacebot_ros.bringup.processes import popen_node
+
+    code = ("import os\nprint(os.getpriority(os.PRIO_PROCESS, 0))\n"
+            "p = '/proc/self/autogroup'\nprint(open(p).read().strip() if os.path.exists(p) "
+            "else 'none')\n")
+    proc = popen_node([sys.executable, "-c", code], dict(os.environ), nice=7)
+    out, _ = proc.communicate(timeout=120)
+    nice, group = out.splitlines()[:2]
+    assert int(nice) == max(7, os.getpriority(os.PRIO_PROCESS, 0))  # only ever raised
+    if Path("/proc/self/autogroup").exists():
+        assert group.endswith("nice 7"), group
+    plain = popen_node([sys.executable, "-c", code], dict(os.environ))
+    out, _ = plain.communicate(timeout=120)
+    assert int(out.splitlines()[0]) == os.getpriority(os.PRIO_PROCESS, 0)

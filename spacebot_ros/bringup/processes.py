@@ -113,8 +113,13 @@ def lower_cpu_share(nice: int) -> None:
     """In the child, after its setsid: nice ``nice`` for it and every thread it will start,
     and for its session's autogroup. With autogroups on (Linux's default), a session is
     scheduled as one group against the others, so a process nice alone would change nothing
-    against the loop nodes, each in a session of its own."""
-    os.setpriority(os.PRIO_PROCESS, 0, nice)
+    against the loop nodes, each in a session of its own. Only ever raised: a launcher that
+    already runs niced keeps its own value (lowering it needs privileges)."""
+    try:
+        if nice > os.getpriority(os.PRIO_PROCESS, 0):
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except OSError:
+        pass
     try:
         with open("/proc/self/autogroup", "w", encoding="ascii") as f:
             f.write(str(nice))
