@@ -136,6 +136,10 @@ def test_loop_state_carries_the_three_state_topics_byte_for_byte() -> None:
     assert c.joint_states.encode(t_ns, parts["js"]) == c.joint_states.encode(t_ns, js)
     assert c.base_twist.encode(t_ns, parts["twist"]) == c.base_twist.encode(t_ns, twist)
     assert c.base_pose.encode(t_ns, parts["pose"]) == c.pose_bytes(t_ns, pose)
+    # what the recorder and the viewer write: the plant's own bytes of each topic
+    assert c.state_topic_bytes("js", t_ns, parts["js"]) == c.joint_states.encode(t_ns, js)
+    assert c.state_topic_bytes("twist", t_ns, parts["twist"]) == c.base_twist.encode(t_ns, twist)
+    assert c.state_topic_bytes("pose", t_ns, parts["pose"]) == c.pose_bytes(t_ns, pose)
     assert c.loop_state.decode(raw[:-8]) is None  # another layout is not read as ours
 
 

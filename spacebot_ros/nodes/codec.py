@@ -173,6 +173,11 @@ class LoopCodecs:
         a, b, _ = self.state_sizes
         return {"js": values[:a], "twist": values[a : a + b], "pose": values[a + b :]}
 
+    def state_topic_bytes(self, key: str, t_ns: int, values: np.ndarray) -> bytes:
+        """One of split_state's parts (key js, twist or pose) as the plant sends its topic."""
+        codec = {"js": self.joint_states, "twist": self.base_twist, "pose": self.base_pose}[key]
+        return codec.encode(t_ns, values)
+
 
 def pose_values(pose: np.ndarray) -> tuple[float, float, float, float]:
     """(x, y, qz, qw) of base pose (x, y, alpha): alpha as a z-rotation quaternion."""

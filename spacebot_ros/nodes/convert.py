@@ -132,22 +132,23 @@ def _reference_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
     )
 
 
-def _torque_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
+def _labelled_values(msg: Any, length: int) -> tuple[int, np.ndarray] | None:
+    """A Float64MultiArray whose one dimension's label names the state stamp (torque_cmd,
+    loop_state): (stamp, data) if it holds ``length`` values."""
     from spacebot_ros.nodes.codec import label_stamp
 
     t_ns = label_stamp(msg.layout.dim[0].label) if msg.layout.dim else None
-    if t_ns is None or len(msg.data) != n:
+    if t_ns is None or len(msg.data) != length:
         return None
     return t_ns, np.asarray(msg.data, float)
+
+
+def _torque_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
+    return _labelled_values(msg, n)
 
 
 def _loop_state_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
-    from spacebot_ros.nodes.codec import label_stamp
-
-    t_ns = label_stamp(msg.layout.dim[0].label) if msg.layout.dim else None
-    if t_ns is None or len(msg.data) != 3 * n + 7:
-        return None
-    return t_ns, np.asarray(msg.data, float)
+    return _labelled_values(msg, 3 * n + 7)
 
 
 FALLBACKS = {

@@ -28,6 +28,7 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS, topics_for_mode
 from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
 from spacebot_ros.nodes.codec import LABEL_PREFIX
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
+from spacebot_ros.nodes.state_input import STATE_TOPICS as STATE_JOIN_KEYS
 from spacebot_ros.nodes.wiring import EXIT_FAILED, STATE_TOPIC_KEYS
 
 DESCRIPTION = (
@@ -225,13 +226,10 @@ class RecorderNode(GraphNode):
         if got is None:
             self.unstamped += 1
             return []
-        c, parts = self.codecs, self.codecs.split_state(got[1])
-        o = self.state_order
-        return [
-            (t_ns, o["joint_states"], "joint_states", c.joint_states.encode(t_ns, parts["js"])),
-            (t_ns, o["base_twist"], "base_twist", c.base_twist.encode(t_ns, parts["twist"])),
-            (t_ns, o["base_pose"], "base_pose", c.base_pose.encode(t_ns, parts["pose"])),
-        ]
+        parts = self.codecs.split_state(got[1])
+        return [(t_ns, self.state_order[topic], topic,
+                 self.codecs.state_topic_bytes(key, t_ns, parts[key]))
+                for key, topic in STATE_JOIN_KEYS]
 
     # ------------------------------------------------------------------------ draining
     def on_command(self, words: list[str]) -> None:

@@ -178,9 +178,7 @@ class ViewerNode(GraphNode):
             if live_due:
                 for key, topic in STATE_KEYS:
                     if topic in live.channels:
-                        codec = {"js": c.joint_states, "twist": c.base_twist,
-                                 "pose": c.base_pose}[key]
-                        live.log(topic, t_ns, codec.encode(t_ns, parts[key]))
+                        live.log(topic, t_ns, c.state_topic_bytes(key, t_ns, parts[key]))
             if due:
                 self.draw(t_ns, parts)
 
