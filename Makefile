@@ -6,17 +6,30 @@ export AMENT_PREFIX_PATH := $(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export SPACEBOT_REQUIRE_MSGS ?= 1
 
-.PHONY: setup run sim test lint bench
+# The method this project exists for (README, "The two commands"): the SW-RLS reactionless
+# planner with the payload reading and the identified-model PSO-ELM controller S5 at 1 kHz.
+METHOD := -p config/default.yaml -p config/planner_arns_payload.yaml \
+	-p config/schemes/s5_model_pso_elm_1khz.yaml
+
+.PHONY: setup run run-baseline sim sim-baseline test lint bench
 setup:
 	@bash scripts/bootstrap.sh
 
-# The product: the ROS 2 node graph (plant, planner, controller, recorder) on the default
-# scenario, lockstep, 40 s; prints the result table and the bag's path.
+# The product: the ROS 2 node graph (plant, planner, controller, recorder, viewer) running the
+# method on the paper's scenario, lockstep, 40 s; prints the result table, the paper's Tables
+# 3-6 beside ours, the base against the baseline's, and the bag's path.
 run: setup
+	$(VENV)/bin/spacebot-bringup $(METHOD) --baseline
+
+# The baseline: the same scenario with the arm held and a PD controller (config/default.yaml).
+run-baseline: setup
 	$(VENV)/bin/spacebot-bringup
 
-# The same scenario in the in-process simulator (no DDS; a few seconds).
+# make run's run in the in-process simulator (no DDS; the same numbers, in about a minute).
 sim: setup
+	$(VENV)/bin/spacebot-sim $(METHOD) --baseline
+
+sim-baseline: setup
 	$(VENV)/bin/spacebot-sim
 
 test: setup

@@ -37,6 +37,9 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-bag", action="store_true", help="do not record")
     parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+    parser.add_argument("--baseline", action="store_true",
+                        help="also run the baseline (the same files with the arm held and PD), "
+                             "no bag, and print the base's figures beside this run's")
     args = parser.parse_args(argv)
     try:
         params = params_from_args(args)
@@ -53,10 +56,16 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
           file=sys.stderr)
     result = sim.run(None if args.no_bag else args.bag_root,
                      progress=None if args.quiet else _print_progress)
-    print(format_summary(result))
+    baseline = None
+    if args.baseline and result.metrics["tracking_error_deg"]["count"]:
+        from spacebot_ros.sim.method_report import run_baseline
+
+        baseline = run_baseline(params)
+    print(format_summary(result, params, baseline))
     if args.json:
         Path(args.json).write_text(json.dumps({
             "bag": str(result.bag) if result.bag else None, "metrics": result.metrics,
+            "baseline": baseline,
             "momentum_drift": result.momentum_drift, "wall_time_s": result.wall_time,
             "real_time_factor": result.real_time_factor}, indent=2))
     return 0

@@ -114,7 +114,12 @@ def execute(run: Bringup) -> int:
         run.say(f"interrupted; bag {bag_dir} finalized" if bag_dir else "interrupted")
         return EXIT_INTERRUPTED
     if result is not None:
-        print(format_summary(result))
+        baseline = None
+        if run.args.baseline and result.metrics["tracking_error_deg"].get("count"):
+            from spacebot_ros.sim.method_report import run_baseline
+
+            baseline = run_baseline(params)
+        print(format_summary(result, params, baseline))
         print(format_timing(result, run.mode))
         if run.args.json:
             Path(run.args.json).write_text(
@@ -123,6 +128,7 @@ def execute(run: Bringup) -> int:
                         "bag": str(result.bag) if result.bag else None,
                         "mode": run.mode,
                         "metrics": result.metrics,
+                        "baseline": baseline,
                         "momentum_drift": result.momentum_drift,
                         "wall_time_s": result.wall_time,
                         "real_time_factor": result.real_time_factor,

@@ -93,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+    parser.add_argument("--baseline", action="store_true",
+                        help="also run the baseline (the same files with the arm held and PD) "
+                             "in process, no bag (~2 s), and print the base's figures beside "
+                             "this run's (make run does)")
     return parser
 
 

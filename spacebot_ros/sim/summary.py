@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 
-def format_summary(result: Any) -> str:
-    """A short, readable table of what the run gave."""
+def format_summary(result: Any, params: Any = None,
+                   baseline: Mapping[str, Any] | None = None) -> str:
+    """A short, readable table of what the run gave; with ``params`` also what ran, the
+    paper's Tables 3-6 beside ours and the base against ``baseline`` (sim.method_report)."""
+    text = _table(result)
+    if params is None:
+        return text
+    from spacebot_ros.sim.method_report import method_lines
+
+    return "\n".join([text, *method_lines(result.metrics, params, result.sim_time, baseline)])
+
+
+def _table(result: Any) -> str:
     m = result.metrics
     lo, hi = m["window_s"]
+    hi = min(hi, result.sim_time) if m["tracking_error_deg"]["count"] else hi  # as covered
     err = m["tracking_error_deg"]
     om = m["omega0_deg_s"]
     head = [
@@ -19,7 +32,8 @@ def format_summary(result: Any) -> str:
     if err["count"] == 0:
         return "\n".join(head + [
             f"metrics    : the window {lo:g}-{hi:g} s holds no sample of this "
-            f"{result.sim_time:g} s run (set run.metrics_window)",
+            f"{result.sim_time:g} s run (set one inside it, e.g. --set "
+            f"run.metrics_window=[0.0,{result.sim_time:.1f}])",
             f"  base attitude drift: {m['alpha_drift_deg']:.3f} deg"])
     lines = head + [
         f"metrics over {lo:g}-{hi:g} s (paper Tables 3-6):",
