@@ -15,6 +15,7 @@ set(msg_files
   "msg/PsoState.msg"
   "msg/Momentum.msg"
   "msg/PayloadEstimate.msg"
+  "msg/RecordBatch.msg"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

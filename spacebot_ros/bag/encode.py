@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
@@ -319,3 +320,60 @@ def _all(buf: bytes, needle: bytes, count: int) -> list[int]:
     if len(found) != count:
         raise ValueError(f"stamp found {len(found)} times in the template, expected {count}")
     return found
+
+
+# ---------------------------------------------------------------- recorder-only messages
+# The graph's own per-step messages (nodes/batch.py puts their bytes into RecordBatches).
+# rosbags writes them: exact lengths and zeroed padding (rclpy's serialize_message returns
+# Fast DDS's size estimate, with bytes past the message's end, which rosbags refuses).
+TERM_FIELDS = ("e", "r", "tau_pd", "tau_a", "tau_r", "beta_norm")
+
+
+def _f64(values: Any) -> np.ndarray:
+    return np.ascontiguousarray(np.ravel(values), dtype=np.float64)
+
+
+def controller_terms(t_ns: int, terms: Mapping[str, Any], tau: np.ndarray,
+                     saturated: np.ndarray, saturation_count: int) -> bytes:
+    """spacebot_msgs/ControllerTerms from ControlOutput.terms (absent terms: empty arrays)."""
+    msg = _T["spacebot_msgs/msg/ControllerTerms"](
+        header=header(t_ns), **{k: _f64(terms.get(k, ())) for k in TERM_FIELDS},
+        tau_cmd=_f64(tau), saturated=np.asarray(np.ravel(saturated), dtype=bool),
+        saturation_count=int(saturation_count))
+    return bytes(TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/ControllerTerms"))
+
+
+def identifier_state(t_ns: int, d: Mapping[str, Any]) -> bytes:
+    """spacebot_msgs/IdentifierState from a planner's ``diagnostics()`` mapping."""
+    theta = np.atleast_2d(np.asarray(d.get("theta_hat", []), dtype=float))
+    rows, cols = (int(theta.shape[0]), int(theta.shape[1])) if theta.size else (0, 0)
+    msg = _T["spacebot_msgs/msg/IdentifierState"](
+        header=header(t_ns), kind=str(d.get("kind", "")), reading=str(d.get("reading", "")),
+        theta_hat=_f64(theta), rows=rows, cols=cols, eps1=_f64(d.get("eps1", [])),
+        eps2=_f64(d.get("eps2", [])), trace_pn=float(d.get("trace_pn", 0.0)),
+        n_samples=int(d.get("n_samples", 0)))
+    return bytes(TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/IdentifierState"))
+
+
+def pso_state(t_ns: int, d: Mapping[str, Any]) -> bytes:
+    """spacebot_msgs/PsoState from a controller's ``diagnostics()`` mapping."""
+    msg = _T["spacebot_msgs/msg/PsoState"](
+        header=header(t_ns), best_fitness=_f64(d.get("best_fitness", [])),
+        fitness_in_use=_f64(d.get("fitness_in_use", [])),
+        adopted_count=np.asarray(np.ravel(d.get("adopted_count", [])), dtype=np.uint64),
+        iteration=int(d.get("iteration", 0)))
+    return bytes(TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/PsoState"))
+
+
+def payload_estimate(t_ns: int, est: Mapping[str, Any] | None) -> bytes:
+    """spacebot_msgs/PayloadEstimate from a planner's ``payload_estimate()`` (None: invalid,
+    zeros)."""
+    cls = _T["spacebot_msgs/msg/PayloadEstimate"]
+    if est is None:
+        msg = cls(header=header(t_ns), mass=0.0, first_moment=np.zeros(2), inertia=0.0,
+                  valid=False, trace_pn=0.0)
+    else:
+        msg = cls(header=header(t_ns), mass=float(est["mass"]),
+                  first_moment=_f64(est["first_moment"]), inertia=float(est["inertia"]),
+                  valid=bool(est["valid"]), trace_pn=float(est["trace_pn"]))
+    return bytes(TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/PayloadEstimate"))

@@ -55,9 +55,30 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
     # z-rotation quaternion's z, w), labelled with the state stamp like torque_cmd. One
     # message on the torque's path instead of three; the same values as joint_states,
     # base_twist and base_pose, so it is not recorded.
+    # 5 s of history: a recorder stalled for seconds still gets every state (docs/graph.md)
     "loop_state": TopicSpec(
-        "/spacebot/loop_state", "std_msgs/msg/Float64MultiArray", stamp="label", recorded=False
+        "/spacebot/loop_state", "std_msgs/msg/Float64MultiArray", stamp="label", recorded=False,
+        depth=5 * LOOP_DEPTH,
     ),
+    # graph.batch_steps > 0: the planner's answer for the controller in one message: q_d,
+    # qdot_d, qddot_d (n each) and the payload estimate (m, m c_x, m c_y, J, valid), labelled
+    # with the stamp of the step it serves; the recorder takes reference and payload_estimate
+    # from the planner's batch
+    "loop_reference": TopicSpec(
+        "/spacebot/loop_reference", "std_msgs/msg/Float64MultiArray", stamp="label",
+        recorded=False,
+    ),
+    # graph.batch_steps > 0: loop_state's states at graph.view_rate, for the viewer (no 1 kHz
+    # subscription off the loop)
+    "view_state": TopicSpec(
+        "/spacebot/view_state", "std_msgs/msg/Float64MultiArray", per_step=False,
+        stamp="label", recorded=False,
+    ),
+    # graph.batch_steps > 0: each producer's recorder-only messages, every batch_steps steps
+    # (nodes/batch.py); the recorder writes their parts under their own topics
+    **{f"batch_{p}": TopicSpec(f"/spacebot/batch/{p}", "spacebot_msgs/msg/RecordBatch",
+                               per_step=False, stamp="none", recorded=False)
+       for p in ("plant", "planner", "controller")},
     "joint_states": TopicSpec("/spacebot/joint_states", "sensor_msgs/msg/JointState"),
     "base_twist": TopicSpec("/spacebot/base_twist", "geometry_msgs/msg/TwistStamped"),
     "base_pose": TopicSpec("/spacebot/base_pose", "geometry_msgs/msg/PoseStamped"),

@@ -154,6 +154,7 @@ def configure(args: argparse.Namespace) -> Config:
     graph = {k: params.shared.get(k, spec.default) for k, spec in GRAPH_PARAMS.items()}
     # the plant's last line of saturation is the controller's limit (docs/graph.md, Faults)
     graph["graph.torque_limit"] = [float(x) for x in params.values["controller"]["torque_limit"]]
+    graph["graph.view_rate"] = float(params.values["viewer"]["rate"])  # the viewer's states
     graph.update(graph_over)
     graph["graph.recorder"] = not args.no_record
     graph["graph.viewer"] = not args.no_viewer

@@ -26,6 +26,7 @@ class Child:
     lines: list[str] = field(default_factory=list)  # non-protocol output, for error reports
     ready: bool = False
     finished: dict[str, Any] | None = None  # the plant's report when its steps are done
+    flushed: bool = False  # answered "flush": its last RecordBatch is in the recorder's hands
     done: dict[str, Any] | None = None
     progress: dict[str, Any] = field(default_factory=dict)
 

@@ -139,6 +139,8 @@ class Bringup:
             child.finished = data
         elif event == "done":
             child.done = data
+        elif event == "flushed":
+            child.flushed = True
         elif event == "progress":
             child.progress = data
         elif event == "error":
@@ -295,6 +297,7 @@ class Bringup:
         elif viewer is not None:
             loop = [*loop, "viewer"]
         if rec is not None and complete and not self.interrupted:
+            self._flush(loop)
             if viewer is not None:  # the markers of the states 0, every, 2 every, ... < steps
                 from spacebot_ros.bringup.report import viewer_every
 
@@ -321,6 +324,18 @@ class Bringup:
                 pass
         for child in self.children.values():
             reap(child.proc, 1.5 if self.interrupted else 10.0)
+
+    def _flush(self, names: list[str], timeout: float = 10.0) -> None:
+        """Each loop node sends its last, partial RecordBatch and answers once the recorder
+        has it (nodes/batch.py): a realtime controller that skipped the last state still has
+        steps pending. Nodes that do not answer in time are named by the drain's counts."""
+        for n in names:
+            self.children[n].send("flush")
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not self.interrupted and any(
+            not self.children[n].flushed and self.alive(n) for n in names
+        ):
+            self.next_event(0.05)
 
     def _wait_done(self, names: list[str], timeout: float) -> None:
         """Until each of ``names`` has reported (or exited); ``timeout`` counts from the last

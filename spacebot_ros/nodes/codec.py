@@ -120,6 +120,10 @@ def _clock(t_ns: int) -> bytes:
     return encode.TYPESTORE.serialize_cdr(msg, "rosgraph_msgs/msg/Clock")
 
 
+ESTIMATE_SIZE = 5
+"""loop_reference's tail: the payload estimate (m, m c_x, m c_y, J, valid as 0 or 1)."""
+
+
 class LoopCodecs:
     """The codecs of one run's loop topics (joint names fixed)."""
 
@@ -158,6 +162,14 @@ class LoopCodecs:
             lambda s, ns, v: encode.float64_array(v, _LABEL_SENTINEL), 3 * n + 7, stamped=False
         )
         self.loop_state = Codec(state, label_at=state.template.find(b"#" * LABEL_DIGITS))
+        # loop_reference (graph.batch_steps > 0): q_d, qdot_d, qddot_d and the payload
+        # estimate (m, m c_x, m c_y, J, valid) of the step it serves, one message
+        self.reference_size = 3 * n
+        ref = TemplateEncoder(
+            lambda s, ns, v: encode.float64_array(v, _LABEL_SENTINEL), 3 * n + ESTIMATE_SIZE,
+            stamped=False,
+        )
+        self.loop_reference = Codec(ref, label_at=ref.template.find(b"#" * LABEL_DIGITS))
         self.clock = Codec(TemplateEncoder(lambda s, ns, v: _clock(_ns(s, ns)), 0))
 
     def pose_bytes(self, t_ns: int, pose: np.ndarray) -> bytes:

@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from spacebot_ros.bag import encode
 from spacebot_ros.nodes import diagnostics, runtime
-from spacebot_ros.nodes.convert import f64, reference_from, set_stamp, stamp_ns
+from spacebot_ros.nodes.convert import reference_from, stamp_ns
 from spacebot_ros.nodes.qos import loop_qos
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import AHEAD_DEPTH, PlantStateInput
@@ -38,23 +39,12 @@ DESCRIPTION = (
     "(Float64MultiArray) out, from the controller named by the 'scheme' parameter."
 )
 
-TERM_FIELDS = ("e", "r", "tau_pd", "tau_a", "tau_r", "beta_norm")
 
 
 def estimate_from(values: np.ndarray) -> dict[str, Any]:
     """The controller's estimate mapping from (m, m c_x, m c_y, J, valid)."""
     return {"mass": values[0], "first_moment": values[1:3], "inertia": values[3],
             "valid": bool(values[4])}
-
-
-def pso_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
-    msg = msg_type()
-    set_stamp(msg.header.stamp, t_ns)
-    msg.best_fitness = f64(np.ravel(d.get("best_fitness", [])))
-    msg.fitness_in_use = f64(np.ravel(d.get("fitness_in_use", [])))
-    msg.adopted_count = [int(x) for x in np.ravel(d.get("adopted_count", []))]
-    msg.iteration = int(d.get("iteration", 0))
-    return msg
 
 
 class ControllerNode(GraphNode):
@@ -72,14 +62,15 @@ class ControllerNode(GraphNode):
         self.lead = lead_reference
         self.tau_pub = ctx.publisher("torque_cmd", Float64MultiArray)
         self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
-        self.pso_type = PsoState
         self.pso_pub = ctx.publisher("pso_state", PsoState)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         # S5 takes the planner's payload estimate: in lockstep the one of the same state
         # (joined by stamp, so the graph equals the simulator bit for bit), in realtime the
         # newest. Every controller subscribes (the planner's publisher waits for it).
         self.uses_estimate = callable(getattr(self.controller, "set_payload_estimate", None))
-        self.join_estimate = self.uses_estimate and ctx.mode == "lockstep"
+        # With batches (graph.batch_steps) the estimate comes in loop_reference, with the
+        # reference of the same step: no join of its own
+        self.join_estimate = self.uses_estimate and ctx.mode == "lockstep" and not ctx.batched
         # Realtime with the planner one step ahead: the controller never waits for it. It
         # answers each state at once with the newest reference it holds for that step or
         # before, q_d advanced to the step (interfaces.lead_reference); lockstep joins by stamp.
@@ -95,15 +86,29 @@ class ControllerNode(GraphNode):
 
             from spacebot_ros.nodes.convert import LoopInput
 
-            self.ref_in = LoopInput("reference", self.state.codecs.reference, JointTrajectory,
-                                    len(ctx.params["robot.joint_names"]))
-            ctx.subscription("reference", JointTrajectory, self.on_reference,
+            n = len(ctx.params["robot.joint_names"])
+            key = "loop_reference" if ctx.batched else "reference"
+            if ctx.batched:
+                self.ref_in = LoopInput(key, self.state.codecs.loop_reference, Float64MultiArray,
+                                        n)
+            else:
+                self.ref_in = LoopInput(key, self.state.codecs.reference, JointTrajectory, n)
+            ctx.subscription(key, self.ref_in.msg_type, self.on_reference,
                              qos=loop_qos(AHEAD_DEPTH), raw=True)
-        ctx.subscription("payload_estimate", PayloadEstimate, self.on_estimate,
-                         qos=loop_qos(AHEAD_DEPTH))
+        if not ctx.batched:
+            ctx.subscription("payload_estimate", PayloadEstimate, self.on_estimate,
+                             qos=loop_qos(AHEAD_DEPTH))
+        # graph.batch_steps: the recorder's torque copy, terms and PSO state in one batch
+        from spacebot_ros.nodes.batch import RecordBatcher
+
+        self.batch = RecordBatcher(ctx, "controller", {
+            "torque_cmd": self.tau_pub, "controller_terms": self.terms_pub,
+            "pso_state": self.pso_pub}, ctx.batch_steps)
+        self.estimate_in_ref = ctx.batched and self.uses_estimate
+        self.ref_size = self.state.codecs.reference_size
+        self.tail: Any = None  # newest_ref: the estimate of the reference in use
         self.estimates = 0
         self.codecs = self.state.codecs
-        self.terms = ControllerTerms()
         self.saturations = 0
         self.nonfinite = 0  # state / reference sets with a NaN or inf value (skipped)
         self.err_deg = 0.0
@@ -124,19 +129,25 @@ class ControllerNode(GraphNode):
             return
         if self.join_estimate:
             self.controller.set_payload_estimate(estimate_from(got["est"]))
+        elif self.estimate_in_ref:  # loop_reference's tail: the estimate of the same step
+            tail = self.tail if self.newest_ref else got["ref"][self.ref_size:]
+            self.controller.set_payload_estimate(estimate_from(tail))
         out = self.controller.step(meas, ref)
-        self.tau_pub.publish(self.codecs.torque.encode(t_ns, out.tau))
+        raw = self.codecs.torque.encode(t_ns, out.tau)
+        self.tau_pub.publish(raw)
         self.state.timed(time.perf_counter() - t0)
         self.state.mark_published(t_ns)
         # the loop's output is out: now what only the next steps and the recorder need
         self.after_step(self.controller)
         self.saturations += int(np.count_nonzero(out.saturated))
-        if self.terms_pub.get_subscription_count():  # recorder-only, after the loop's output
-            self.publish_terms(t_ns, out)
+        self.batch.copy("torque_cmd", t_ns, raw)  # the recorder's (the plant had the topic)
+        if self.batch.wants("controller_terms"):  # recorder-only, after the loop's output
+            self.record_terms(t_ns, out)
         if self.offers:
             d = self.controller.diagnostics()
-            if d:
-                self.pso_pub.publish(pso_state_msg(self.pso_type, t_ns, d))
+            if d and self.batch.wants("pso_state"):
+                self.batch.record("pso_state", t_ns, encode.pso_state(t_ns, d))
+        self.batch.end_step(self.ctx.time.step_of(t_ns))
         self.ctx.count_cpu()
         self.t_ns = t_ns
         self.err_deg = math.degrees(float(np.max(np.abs(meas.theta - ref.q_d))))
@@ -156,7 +167,7 @@ class ControllerNode(GraphNode):
     def on_reference(self, raw: bytes) -> None:
         """newest_ref: keep the last few references by stamp."""
         got = self.ref_in(raw)
-        if got is None or not np.all(np.isfinite(got[1])):
+        if got is None or not np.all(np.isfinite(got[1][: self.ref_size])):
             return
         self.refs[got[0]] = got[1]
         if len(self.refs) > 4:
@@ -169,7 +180,9 @@ class ControllerNode(GraphNode):
         if not have:
             return None
         s = max(have)
-        ref = reference_from(self.ctx.time, s, self.refs[s])
+        values = self.refs[s]
+        ref = reference_from(self.ctx.time, s, values[: self.ref_size])
+        self.tail = values[self.ref_size:]
         if s == t_ns:
             return ref
         self.late_references += 1
@@ -191,22 +204,21 @@ class ControllerNode(GraphNode):
         else:
             self.controller.set_payload_estimate(estimate_from(values))
 
-    def publish_terms(self, t_ns: int, out: Any) -> None:
+    def flush(self) -> None:
+        self.batch.flush()
+
+    def record_terms(self, t_ns: int, out: Any) -> None:
         """ControllerTerms from ControlOutput.terms (absent terms: empty arrays)."""
-        terms = self.terms
-        set_stamp(terms.header.stamp, t_ns)
-        for name in TERM_FIELDS:
-            setattr(terms, name, f64(np.ravel(out.terms.get(name, ()))))
-        terms.tau_cmd = f64(out.tau)
-        terms.saturated = [bool(s) for s in np.ravel(out.saturated)]
-        terms.saturation_count = int(out.terms.get("saturation_count", self.saturations))
-        self.terms_pub.publish(terms)
+        self.batch.record("controller_terms", t_ns, encode.controller_terms(
+            t_ns, out.terms, out.tau, out.saturated,
+            int(out.terms.get("saturation_count", self.saturations))))
 
     def figures(self, interval: bool = False) -> dict[str, Any]:
         return {
             **self.state.figures(interval),
             "saturated_joint_steps": self.saturations,
             "nonfinite_inputs": self.nonfinite,
+            **self.batch.figures(),
             **({"late_references": self.late_references, "no_reference": self.no_reference,
                 "late_by_steps": list(self.late_by)} if self.newest_ref else {}),
         }

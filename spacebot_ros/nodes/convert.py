@@ -151,8 +151,13 @@ def _loop_state_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
     return _labelled_values(msg, 3 * n + 7)
 
 
+def _loop_reference_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
+    return _labelled_values(msg, 3 * n + 5)
+
+
 FALLBACKS = {
     "loop_state": _loop_state_values,
+    "loop_reference": _loop_reference_values,
     "joint_states": _js_values,
     "base_twist": _twist_values,
     "base_pose": _pose_values,

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from spacebot_ros.bag import encode
 from spacebot_ros.nodes import diagnostics, runtime
-from spacebot_ros.nodes.convert import f64, set_stamp
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import PlantStateInput
 
@@ -27,37 +27,6 @@ DESCRIPTION = (
     "Planner node: joint states, base twist and pose in, /spacebot/reference "
     "(q_d, qdot_d, qddot_d) out, from the planner named by the 'kind' parameter."
 )
-
-
-def payload_estimate_msg(msg: Any, t_ns: int, est: Any) -> Any:
-    """Fill a PayloadEstimate from a planner's ``payload_estimate()`` (None: invalid, zeros)."""
-    set_stamp(msg.header.stamp, t_ns)
-    if est is None:
-        msg.mass, msg.first_moment, msg.inertia = 0.0, [0.0, 0.0], 0.0
-        msg.valid, msg.trace_pn = False, 0.0
-        return msg
-    msg.mass = float(est["mass"])
-    msg.first_moment = [float(x) for x in est["first_moment"]]
-    msg.inertia = float(est["inertia"])
-    msg.valid = bool(est["valid"])
-    msg.trace_pn = float(est["trace_pn"])
-    return msg
-
-
-def identifier_state_msg(msg_type: Any, t_ns: int, d: Any) -> Any:
-    """IdentifierState from a planner's diagnostics mapping (field names as in the .msg)."""
-    msg = msg_type()
-    set_stamp(msg.header.stamp, t_ns)
-    msg.kind = str(d.get("kind", ""))
-    msg.reading = str(d.get("reading", ""))
-    theta = np.atleast_2d(np.asarray(d.get("theta_hat", []), dtype=float))
-    msg.rows, msg.cols = (int(theta.shape[0]), int(theta.shape[1])) if theta.size else (0, 0)
-    msg.theta_hat = f64(theta.ravel())
-    msg.eps1 = f64(np.ravel(d.get("eps1", [])))
-    msg.eps2 = f64(np.ravel(d.get("eps2", [])))
-    msg.trace_pn = float(d.get("trace_pn", 0.0))
-    msg.n_samples = int(d.get("n_samples", 0))
-    return msg
 
 
 class PlannerNode(GraphNode):
@@ -72,16 +41,28 @@ class PlannerNode(GraphNode):
         self.planner = make_planner(ctx.params)
         self.offers = callable(getattr(self.planner, "diagnostics", None))
         self.ref_pub = ctx.publisher("reference", JointTrajectory)
-        self.ident_type = IdentifierState
         self.ident_pub = ctx.publisher("identifier_state", IdentifierState)
         # every step from a planner that offers it (arns): an S5 controller pairs it with the
         # state in lockstep. Others publish none (no load on runs that do not use it).
         self.estimate = getattr(self.planner, "payload_estimate", None)
-        self.est_msg = PayloadEstimate()
         self.est_pub = ctx.publisher("payload_estimate", PayloadEstimate)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         self.state = PlantStateInput(ctx, self.on_state)
         self.codecs = self.state.codecs
+        # graph.batch_steps: the controller gets the reference and the estimate as one
+        # loop_reference message; the recorder its reference, estimate and identifier state
+        # in the planner's batch (nodes/batch.py)
+        from spacebot_ros.nodes.batch import RecordBatcher
+
+        self.batch = RecordBatcher(ctx, "planner", {
+            "reference": self.ref_pub, "identifier_state": self.ident_pub,
+            "payload_estimate": self.est_pub}, ctx.batch_steps)
+        self.loop_ref_pub = None
+        if ctx.batched:
+            from std_msgs.msg import Float64MultiArray
+
+            self.loop_ref_pub = ctx.publisher("loop_reference", Float64MultiArray)
+        self.no_estimate = np.zeros(5)
         self.identifier_updates = 0
         # run.pipeline_planner: the answer to state k serves step k+1 (state 0's also step 0)
         self.pipeline = bool(ctx.params["run.pipeline_planner"])
@@ -110,19 +91,33 @@ class PlannerNode(GraphNode):
         if self.offers:
             d = self.planner.diagnostics()
             if d:
-                self.ident_pub.publish(identifier_state_msg(self.ident_type, t_ns, d))
+                if self.batch.wants("identifier_state"):
+                    self.batch.record("identifier_state", t_ns, encode.identifier_state(t_ns, d))
                 self.identifier_updates += 1
+        self.batch.end_step(k)
 
     def publish(self, t_ns: int, ref: Any, est: Any) -> None:
-        """The reference (and payload estimate) serving step ``t_ns``."""
-        self.ref_pub.publish(
-            self.codecs.reference.encode(t_ns, np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d)))
-        )
-        if self.estimate is not None:
-            self.est_pub.publish(payload_estimate_msg(self.est_msg, t_ns, est))
+        """The reference (and payload estimate) serving step ``t_ns``: to the controller
+        first (loop_reference with batches, else reference and payload_estimate), then the
+        recorder's copies into the batch."""
+        values = np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d))
+        if self.loop_ref_pub is not None:
+            tail = self.no_estimate if est is None else np.array(
+                [est["mass"], *est["first_moment"], est["inertia"], float(bool(est["valid"]))],
+                float)
+            self.loop_ref_pub.publish(
+                self.codecs.loop_reference.encode(t_ns, np.concatenate((values, tail))))
+        if self.batch.wants("reference"):
+            self.batch.record("reference", t_ns, self.codecs.reference.encode(t_ns, values))
+        if self.estimate is not None and self.batch.wants("payload_estimate"):
+            self.batch.record("payload_estimate", t_ns, encode.payload_estimate(t_ns, est))
+
+    def flush(self) -> None:
+        self.batch.flush()
 
     def figures(self, interval: bool = False) -> dict[str, Any]:
-        return {**self.state.figures(interval), "identifier_updates": self.identifier_updates}
+        return {**self.state.figures(interval), "identifier_updates": self.identifier_updates,
+                **self.batch.figures()}
 
     def publish_diagnostics(self) -> None:
         values = {

@@ -79,6 +79,16 @@ class PlantNode(GraphNode):
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         self.codecs = LoopCodecs(p["robot.joint_names"])
         self.mom_codec = momentum_codec()
+        # graph.batch_steps: momentum and /clock reach the recorder in the plant's batch; the
+        # viewer takes view_state, the state at its rate (nodes/batch.py, docs/graph.md)
+        from spacebot_ros.nodes.batch import RecordBatcher
+        from spacebot_ros.viz.markers import decimation
+
+        live = {"momentum": self.mom_pub, **({"clock": self.clock_pub} if self.lockstep else {})}
+        self.batch = RecordBatcher(ctx, "plant", live, ctx.batch_steps)
+        self.view_pub = (ctx.publisher("view_state", Float64MultiArray) if ctx.batched
+                         else None)
+        self.view_every = decimation(float(p["graph.view_rate"]), float(p["run.dt"]))
         self.torque_in = convert.LoopInput(
             "torque_cmd", self.codecs.torque, Float64MultiArray, self.plant.n
         )
@@ -297,9 +307,10 @@ class PlantNode(GraphNode):
         t_ns = meas.step * self.dt_ns
         c = self.codecs
         self.ctx.sim_time(t_ns)
-        if self.clock_pub is not None:
-            self.clock_pub.publish(c.clock.encode(t_ns, ()))
+        if self.clock_pub is not None and self.batch.wants("clock"):
+            self.batch.record("clock", t_ns, c.clock.encode(t_ns, ()))
         js_values = np.concatenate((meas.theta, meas.theta_dot, meas.effort))
+        state = None
         if self.state_pub is not None:  # the loop's one message first: the controller waits
             state = c.state_bytes(t_ns, js_values, meas.base_twist, meas.base_pose)
             self.pub_time[meas.step] = time.perf_counter()
@@ -322,9 +333,16 @@ class PlantNode(GraphNode):
             self.twist_pub.publish(twist)
             self.pose_pub.publish(pose)
             self._trace_published(meas.step)
-        if self.mom_pub.get_subscription_count():  # recorder-only, and only when it listens
+        if (self.view_pub is not None and meas.step % self.view_every == 0
+                and self.view_pub.get_subscription_count()):
+            if state is None:
+                state = c.state_bytes(t_ns, js_values, meas.base_twist, meas.base_pose)
+            self.view_pub.publish(state)
+        if self.batch.wants("momentum"):  # recorder-only: batched, or when someone listens
             mom = self.plant.momentum()
-            self.mom_pub.publish(
+            self.batch.record(
+                "momentum",
+                t_ns,
                 self.mom_codec.encode(
                     t_ns,
                     (
@@ -336,9 +354,13 @@ class PlantNode(GraphNode):
                         mom.com[1],
                         meas.t,
                     ),
-                )
+                ),
             )
+        self.batch.end_step(meas.step)
         self.omega0 = meas.omega0
+
+    def flush(self) -> None:
+        self.batch.flush()
 
     def _trace_published(self, step: int) -> None:
         """graph.trace: state ``step`` is out on the loop's topic(s)."""

@@ -26,6 +26,7 @@ from typing import Any
 from spacebot_ros.bag.coverage import MISSING_KEY, StepCoverage, missing_json
 from spacebot_ros.bag.topics import GRAPH_TOPICS, topics_for_mode
 from spacebot_ros.nodes import diagnostics, qos, runtime, wiring
+from spacebot_ros.nodes.batch import BATCH_TOPIC, unbatch
 from spacebot_ros.nodes.codec import LABEL_PREFIX
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import STATE_TOPICS as STATE_JOIN_KEYS
@@ -163,8 +164,26 @@ class RecorderNode(GraphNode):
             )
             ctx.subscriptions.append(sub)
             self.inputs.append((-1, "loop_state", label_stamp_ns, sub))
+        # graph.batch_steps: what only the recorder takes comes in one RecordBatch per producer
+        # every batch_steps steps; each part is written under its own topic (nodes/batch.py)
+        self.order = {k: i for i, k in enumerate(self.specs)}
+        self.key_of = {name: k for k, name in self.names.items()}
+        self.batch_next: dict[str, int] = {}  # producer -> the sequence number expected next
+        self.lost_batches = 0
+        self.batched = ctx.batched
+        away = wiring.BATCHED_AWAY["recorder"] if self.batched else frozenset()
+        if self.batched:
+            from spacebot_msgs.msg import RecordBatch
+
+            for producer, key in BATCH_TOPIC.items():
+                sub = self.io.create_subscription(
+                    RecordBatch, wiring.topic_name(p, key), _never,
+                    qos.record_qos(GRAPH_TOPICS[key], depth),
+                )
+                ctx.subscriptions.append(sub)
+                self.inputs.append((-2, producer, None, sub))
         for order, (key, spec) in enumerate(self.specs.items()):
-            if key == "run_info" or (self.from_state and key in STATE_TOPIC_KEYS):
+            if key == "run_info" or (self.from_state and key in STATE_TOPIC_KEYS) or key in away:
                 continue
             sub = self.io.create_subscription(
                 _msg_type(spec.msgtype),
@@ -191,9 +210,12 @@ class RecorderNode(GraphNode):
         for order, key, stamp, sub in self.inputs:
             while True:
                 with sub.handle:
-                    got = sub.handle.take_message(sub.msg_type, True)
+                    got = sub.handle.take_message(sub.msg_type, order != -2)
                 if got is None:
                     break
+                if order == -2:  # a producer's RecordBatch: its parts, each as itself
+                    batch.extend(self.batch_parts(key, got[0]))
+                    continue
                 raw = got[0]
                 t_ns = stamp(raw) if stamp is not None else None
                 if t_ns is None or t_ns < 0:
@@ -218,6 +240,25 @@ class RecorderNode(GraphNode):
         self.write_time += time.perf_counter() - t0
         self.last_msg = time.monotonic()
         self.ctx.count_cpu()
+
+    def batch_parts(self, producer: str, msg: Any) -> list[tuple[int, int, str, bytes]]:
+        """The messages of one RecordBatch, as (step time, topic order, key, CDR bytes); a
+        gap in its sequence numbers is counted (lost batches), a part of a topic this run
+        does not record is counted unstamped and skipped."""
+        expected = self.batch_next.get(producer, 0)
+        if msg.sequence > expected:
+            self.lost_batches += msg.sequence - expected
+        self.batch_next[producer] = msg.sequence + 1
+        out = []
+        for name, t_ns, raw in unbatch(msg):
+            key = self.key_of.get(name)
+            if key is None or t_ns < 0:
+                self.unstamped += 1
+                continue
+            if key in PLANT_TOPICS and t_ns > self.last_t_ns:
+                self.last_t_ns = t_ns
+            out.append((t_ns, self.order[key], key, raw))
+        return out
 
     def state_messages(self, t_ns: int, raw: bytes) -> list[tuple[int, int, str, bytes]]:
         """joint_states, base_twist and base_pose of one loop_state message, as the plant
@@ -294,6 +335,7 @@ class RecorderNode(GraphNode):
             "messages_total": total,
             "write_time_s": self.write_time,
             "unstamped": self.unstamped,
+            "lost_batches": self.lost_batches,
             **rates,
         }
         self.diag_pub.publish(
@@ -322,6 +364,7 @@ class RecorderNode(GraphNode):
             "counts": {self.names[k]: n for k, n in self.counts.items()},
             "write_time_s": self.write_time,
             "unstamped": self.unstamped,
+            "lost_batches": self.lost_batches,
             "drained": self.drain_steps is not None and self.complete,
             "missing": self.missing,
             "missing_of_steps": getattr(self, "missing_steps", 0),

@@ -84,6 +84,7 @@ class NodeContext:
     control: Control
     time: StepTime
     publishers: list[tuple[Any, int]] = field(default_factory=list)  # (pub, expected subs)
+    batch_publishers: list[Any] = field(default_factory=list)  # RecordBatch (nodes/batch.py)
     subscriptions: list[Any] = field(default_factory=list)
     finished: threading.Event = field(default_factory=threading.Event)
     exit_code: int = EXIT_OK
@@ -121,6 +122,15 @@ class NodeContext:
         return bool(self.params.get("graph.loop_state", True))
 
     @property
+    def batch_steps(self) -> int:
+        """graph.batch_steps: steps per RecordBatch (0: one delivery per message and step)."""
+        return int(self.params.get("graph.batch_steps", 0))
+
+    @property
+    def batched(self) -> bool:
+        return self.batch_steps > 0
+
+    @property
     def with_viewer(self) -> bool:
         return bool(self.params["graph.viewer"])
 
@@ -132,7 +142,7 @@ class NodeContext:
         )
         self.publishers.append(
             (pub, expected_subscribers(key, self.with_recorder, self.with_viewer,
-                                       self.loop_state) if expect else 0)
+                                       self.loop_state, self.batched) if expect else 0)
         )
         return pub
 
@@ -241,6 +251,10 @@ class GraphNode:
     def report(self) -> dict[str, Any]:
         """Final figures, sent as ``@spacebot done`` and logged."""
         return {}
+
+    def flush(self) -> None:
+        """Send what is pending for the recorder (the last, partial RecordBatch): at bringup's
+        ``flush`` and once more when the node stops, whatever stopped it (nodes/batch.py)."""
 
     def close(self) -> None:
         """Last words after spinning ended (the recorder closes its bag here)."""
@@ -369,7 +383,12 @@ def run_node(
                 words = control.commands.get_nowait()
             except queue.Empty:
                 break
-            if words[0] in ("stop", "eof"):
+            if words[0] == "flush":  # before the recorder drains: nothing left pending
+                impl.flush()
+                for pub in ctx.batch_publishers:  # in the recorder's reader, not in flight
+                    pub.wait_for_all_acked(Duration(seconds=2.0))
+                control.send("flushed", {"node": section})
+            elif words[0] in ("stop", "eof"):
                 # Ctrl-C reaches a node twice (its own SIGINT, then bringup's "stop"): once is
                 # the node's answer, so its warning is printed once
                 if not stopping[0]:
@@ -389,6 +408,10 @@ def run_node(
         # drained already; /clock is skipped: rclpy's own best-effort sim-time reader in the
         # same process never acknowledges.
         ack_timeout = Duration(seconds=0.5 if control.enabled else 2.0)
+        try:
+            impl.flush()  # the last partial batch, whatever ended the run
+        except Exception as exc:  # a shut-down context: say so, go on reporting
+            ctx.warn(f"could not send the last batch: {exc}")
         for pub, _ in ctx.publishers:
             if pub.topic_name == "/clock":
                 continue

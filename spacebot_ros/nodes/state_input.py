@@ -57,7 +57,12 @@ class PlantStateInput:
             self.inputs = convert.plant_inputs(c, n)
             types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
             topics = list(STATE_TOPICS)
-        if with_reference:
+        if with_reference and ctx.batched:  # the reference and the estimate in one message
+            self.inputs["ref"] = convert.LoopInput("loop_reference", c.loop_reference,
+                                                   Float64MultiArray, n)
+            types["ref"] = Float64MultiArray
+            topics.append(("ref", "loop_reference"))
+        elif with_reference:
             self.inputs["ref"] = convert.LoopInput("reference", c.reference, JointTrajectory, n)
             types["ref"] = JointTrajectory
             topics.append(("ref", "reference"))
@@ -112,7 +117,8 @@ class PlantStateInput:
         )
 
     def reference(self, t_ns: int, got: dict[str, Any]) -> Any:
-        return convert.reference_from(self.ctx.time, t_ns, got["ref"])
+        return convert.reference_from(self.ctx.time, t_ns,
+                                      got["ref"][: self.codecs.reference_size])
 
     def timed(self, seconds: float) -> None:
         """Count one step's compute time."""

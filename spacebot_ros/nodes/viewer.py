@@ -89,11 +89,14 @@ class ViewerNode(GraphNode):
         self.subs: dict[str, Any] = {}
         # graph.loop_state: the state once, as loop_state, split (and, for the live view,
         # encoded as the plant encodes its three topics); else the three topics
-        self.from_state = ctx.loop_state
+        # graph.batch_steps > 0: only the due states, on view_state (no 1 kHz subscription)
+        self.from_state = ctx.loop_state or ctx.batched
+        self.view_state = ctx.batched
         if self.from_state:
             from std_msgs.msg import Float64MultiArray
 
-            self.subs["state"] = self._subscribe("loop_state", Float64MultiArray)
+            self.subs["state"] = self._subscribe(
+                "view_state" if self.view_state else "loop_state", Float64MultiArray)
             ctx.subscriptions.append(self.subs["state"])
         else:
             for key, topic in STATE_KEYS:
@@ -207,8 +210,12 @@ class ViewerNode(GraphNode):
             self.drain_seen = self.last_step
 
     def check_drained(self) -> None:
-        """Done once the last state of the run has been taken (every due marker is out)."""
-        if self.last_step >= self.drain_steps - 1:
+        """Done once the last state of the run has been taken (every due marker is out);
+        on view_state the last due one is the last there is."""
+        last = self.drain_steps - 1
+        if self.view_state:
+            last -= last % self.every
+        if self.last_step >= last:
             self.ctx.finish()
         elif self.last_step > self.drain_seen:
             self.drain_seen, self.drain_since = self.last_step, time.monotonic()

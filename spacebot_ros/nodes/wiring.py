@@ -37,7 +37,25 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
     # The viewer also takes reference and torque_cmd, but only while a Foxglove client wants
     # them: never waited for.
     "robot_markers": ("viewer", ("recorder",)),
+    # graph.batch_steps > 0 (docs/graph.md, "Batches"): the reference and estimate in one
+    # message, the viewer's states at its rate, each producer's batch for the recorder
+    "loop_reference": ("planner", ("controller",)),
+    "view_state": ("plant", ("viewer",)),
+    "batch_plant": ("plant", ("recorder",)),
+    "batch_planner": ("planner", ("recorder",)),
+    "batch_controller": ("controller", ("recorder",)),
 }
+
+# graph.batch_steps > 0: who no longer takes a topic itself (it comes in a batch, in
+# loop_reference or in view_state); only watchers (ros2 topic echo) and nodes of yours do
+BATCHED_AWAY: dict[str, frozenset[str]] = {
+    "recorder": frozenset({"momentum", "clock", "reference", "identifier_state",
+                           "payload_estimate", "torque_cmd", "controller_terms", "pso_state"}),
+    "viewer": frozenset({"loop_state", "joint_states", "base_twist", "base_pose"}),
+    "controller": frozenset({"reference", "payload_estimate"}),
+}
+BATCH_ONLY = frozenset({"loop_reference", "view_state", "batch_plant", "batch_planner",
+                        "batch_controller"})
 
 
 # The three topics of the plant's state (their keys in GRAPH_TOPICS); loop_state carries all three
@@ -45,18 +63,23 @@ STATE_TOPIC_KEYS = ("joint_states", "base_twist", "base_pose")
 
 
 def expected_subscribers(
-    topic_key: str, with_recorder: bool, with_viewer: bool = False, loop_state: bool = True
+    topic_key: str, with_recorder: bool, with_viewer: bool = False, loop_state: bool = True,
+    batched: bool = False,
 ) -> int:
     """How many of our nodes subscribe to ``topic_key`` (the recorder and the viewer only if
     the graph has them). With ``loop_state`` every one of them takes the state from
-    loop_state, and none the three state topics; without, the other way round."""
+    loop_state, and none the three state topics; without, the other way round. With
+    ``batched`` (graph.batch_steps > 0) none takes what BATCHED_AWAY lists for it."""
     _, subs = WIRING[topic_key]
     if (topic_key == "loop_state" and not loop_state) or (
         loop_state and topic_key in STATE_TOPIC_KEYS
     ):
         return 0
+    if topic_key in BATCH_ONLY and not batched:
+        return 0
     return sum(1 for s in subs
-               if (with_recorder or s != "recorder") and (with_viewer or s != "viewer"))
+               if (with_recorder or s != "recorder") and (with_viewer or s != "viewer")
+               and not (batched and topic_key in BATCHED_AWAY.get(s, ())))
 
 
 def topic_name(params: Mapping[str, Any], key: str) -> str:

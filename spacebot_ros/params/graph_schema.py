@@ -148,6 +148,25 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         "not three); false: they join joint_states, base_twist and base_pose (a plant of "
         "your own that publishes only those)",
     ),
+    "graph.batch_steps": _i(
+        20,
+        "What only the recorder needs (momentum, /clock, the controller's terms, the "
+        "identifier and PSO states, the payload estimate, its copies of the reference and "
+        "the torque) reaches it in one spacebot_msgs/RecordBatch per producer every this many "
+        "steps, written out as the per-step messages, byte for byte; the planner sends the "
+        "controller its reference and payload estimate as one loop_reference message; the "
+        "viewer takes the plant's view_state at viewer.rate. 0: one delivery per message and "
+        "step, as before (docs/graph.md, 'Batches')",
+        0,
+        10000,
+    ),
+    "graph.view_rate": _d(
+        50.0,
+        "States per simulated second the plant sends the viewer on view_state (with "
+        "graph.batch_steps > 0); bringup copies viewer.rate here",
+        1e-3,
+        1e6,
+    ),
     "graph.trace": _b(
         False,
         "Benchmarks: every loop node keeps per-step wall-clock marks (inputs in, output out) "
