@@ -16,7 +16,6 @@ from pathlib import Path
 from spacebot_ros.params import ConfigError
 from spacebot_ros.params.arguments import add_params_arguments, params_from_args
 from spacebot_ros.params.loader import files_read
-from spacebot_ros.sim.summary import format_summary
 
 EXIT_BAD_INPUT = 2
 
@@ -46,7 +45,8 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"spacebot-sim: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from spacebot_ros.sim.simulator import Simulator  # heavy imports only once input is good
+    from spacebot_ros.analysis import method_report  # heavy imports only once input is good
+    from spacebot_ros.sim.simulator import Simulator
 
     sim = Simulator(params)
     print(f"spacebot-sim: parameter files: {files_read(params)}",
@@ -58,10 +58,8 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
                      progress=None if args.quiet else _print_progress)
     baseline = None
     if args.baseline and result.metrics["tracking_error_deg"]["count"]:
-        from spacebot_ros.sim.method_report import run_baseline
-
-        baseline = run_baseline(params)
-    print(format_summary(result, params, baseline))
+        baseline = method_report.run_baseline(params)
+    print(method_report.report(result, params, baseline))
     if args.json:
         Path(args.json).write_text(json.dumps({
             "bag": str(result.bag) if result.bag else None, "metrics": result.metrics,

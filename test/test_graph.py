@@ -111,7 +111,7 @@ ADAPTIVE = {"/**": {"run.pipeline_planner": True}, "planner": {"kind": "arns"},
             "controller": {"scheme": "s4_pso_elm", "pso.spread_steps": 7}}
 ADAPTIVE_ARGS = ("--set", "planner:kind=arns", "--scheme", "s4_pso_elm",
                  "--set", "/**:run.pipeline_planner=true", "--set", "controller:pso.spread_steps=7",
-                 "--set", "/**:graph.loop_state=false")
+                 "--set", "/**:graph.loop_state=false", "--set", "/**:graph.batch_steps=0")
 
 
 @pytest.fixture(scope="module")
@@ -223,6 +223,43 @@ def test_two_lockstep_runs_record_identical_trajectories(lockstep_a, lockstep_b)
     terms_a = [(t, m.tau_cmd.tolist(), m.e.tolist()) for t, m in bag_decoded(run_a.bag, topic)]
     terms_b = [(t, m.tau_cmd.tolist(), m.e.tolist()) for t, m in bag_decoded(lockstep_b.bag, topic)]
     assert len(terms_a) == STEPS and terms_a == terms_b
+
+
+def test_recorder_takes_its_messages_in_batches_and_loses_none(lockstep_a, lockstep_b):
+    """graph.batch_steps (20 by default): the recorder-only messages reach the bag in one
+    RecordBatch per producer every 20 steps, none lost; the bag is the per-step one (the
+    simulator's, above). Run B had no other listener: nobody took the per-step topics live."""
+    for run in (lockstep_a[0], lockstep_b):
+        _ok(run)
+        reports = run.result["reports"]
+        assert reports["recorder"]["lost_batches"] == 0
+        for node, per_step in (("plant", 2), ("planner", 1), ("controller", 2)):
+            # plant: momentum and /clock; planner: the reference; controller: torque, terms
+            assert reports[node]["batches_sent"] == STEPS // 20, node
+            assert reports[node]["batched_messages"] == per_step * STEPS, node
+
+
+def test_a_peer_that_dies_still_gets_the_last_batches_into_the_bag(env, tmp_path):
+    """A lockstep run stopped by SIGTERM to bringup mid-run: every producer flushes its
+    partial batch on the way out, so the bag holds each recorder-only topic up to the last
+    state the loop answered (no gap at the end of a batch)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spacebot_ros.bringup", "--duration", "30", "--mode",
+         "lockstep", "--bag-root", str(tmp_path / "bags"), "--set", "/**:graph.batch_steps=500"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for line in proc.stderr:  # the progress lines: the loop is running
+        if line.lstrip().startswith("t =") and float(line.split()[2]) > 1.2:
+            break
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    tau = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["torque_cmd"].name)]
+    mom = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["momentum"].name)]
+    js = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["joint_states"].name)]
+    assert len(tau) > 1000 and len(tau) % 500, "stopped in the middle of a batch"
+    assert tau == js[: len(tau)] and len(js) - len(tau) <= 1  # every answered state's torque
+    assert mom == js
 
 
 # ------------------------------------------------------------------------------- realtime

@@ -3,15 +3,15 @@ against the baseline (sim.method_report); no ROS."""
 
 import math
 
-from spacebot_ros.analysis.paper_values import SCHEMES
-from spacebot_ros.params import load_params
-from spacebot_ros.sim.method_report import (
+from spacebot_ros.analysis.method_report import (
     baseline_params,
     covered_window,
     describe_method,
     method_lines,
     paper_comparison,
 )
+from spacebot_ros.analysis.paper_values import SCHEMES
+from spacebot_ros.params import load_params
 
 METHOD = ["config/default.yaml", "config/planner_arns_payload.yaml",
           "config/schemes/s5_model_pso_elm_1khz.yaml"]

@@ -40,7 +40,9 @@ def test_only_the_calling_thread_gets_the_priority():
         "from spacebot_ros.nodes.priority import set_realtime_priority\n"
         "t = threading.Thread(target=lambda: __import__('time').sleep(2)); t.start()\n"
         "why = set_realtime_priority(10)\n"
-        "pols = {int(x): os.sched_getscheduler(int(x)) for x in os.listdir('/proc/self/task')}\n"
+        "flag = getattr(os, 'SCHED_RESET_ON_FORK', 0)\n"
+        "pols = {int(x): os.sched_getscheduler(int(x)) & ~flag\n"
+        "        for x in os.listdir('/proc/self/task')}\n"
         "print('REFUSED' if why else sorted(pols.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -49,3 +51,42 @@ def test_only_the_calling_thread_gets_the_priority():
     if out.stdout.startswith("REFUSED"):
         pytest.skip("SCHED_FIFO not permitted here")
     assert out.stdout.strip() == str(sorted([os.SCHED_OTHER, os.SCHED_FIFO]))
+
+
+def test_all_threads_gets_every_thread_of_the_process():
+    code = (
+        "import os, threading, time\n"
+        "from spacebot_ros.nodes.priority import current_policy, set_realtime_priority, "
+        "thread_ids\n"
+        "ts = [threading.Thread(target=time.sleep, args=(2,)) for _ in range(3)]\n"
+        "[t.start() for t in ts]\n"
+        "why = set_realtime_priority(10, all_threads=True)\n"
+        "print('REFUSED' if why else sorted({current_policy(t) for t in thread_ids()}), "
+        "len(thread_ids()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("REFUSED"):
+        pytest.skip("SCHED_FIFO not permitted here")
+    policies, count = out.stdout.rsplit(" ", 1)
+    assert policies == "['fifo']" and int(count) >= 4
+
+
+def test_a_child_of_a_fifo_process_starts_under_the_normal_scheduler():
+    """bringup supervises at FIFO: the nodes it starts must not inherit it (nor its budget,
+    which killed them with SIGXCPU during their imports)."""
+    code = (
+        "import os, subprocess, sys\n"
+        "from spacebot_ros.nodes.priority import set_realtime_priority\n"
+        "why = set_realtime_priority(10)\n"
+        "child = 'import os; print(os.sched_getscheduler(0))'\n"
+        "print('REFUSED' if why else subprocess.run([sys.executable, '-c', child], "
+        "capture_output=True, text=True).stdout.strip())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("REFUSED"):
+        pytest.skip("SCHED_FIFO not permitted here")
+    assert int(out.stdout.strip()) == os.SCHED_OTHER

@@ -472,18 +472,37 @@ def test_a_stalled_lockstep_graph_is_a_named_failure_with_a_finalized_bag(env, t
 # ------------------------------------------------------------- a recorder that falls behind
 
 
-def test_a_bag_short_of_messages_says_exactly_which_steps_it_is_missing(env, tmp_path):
-    """The recorder is frozen (SIGSTOP) for longer than the publishers' 1 s of history, in a
-    realtime run: messages are lost. The run fails, and metadata.yaml and the summary name
-    the missing steps of every per-step topic, exactly those absent from the bag."""
-    import yaml
-
-    proc = _bringup(tmp_path, env, "--duration", "6.0", "--mode", "realtime")
+def test_a_recorder_stalled_for_a_second_and_a_half_loses_nothing(env, tmp_path):
+    """The loop's state keeps 5 s of history and the batches 20 s: a recorder frozen
+    (SIGSTOP) for 1.5 s in a realtime run catches up, and the bag holds every step of every
+    plant topic (the run exits 0)."""
+    proc = _bringup(tmp_path, env, "--duration", "4.0", "--mode", "realtime")
     seen = _wait_started(proc)
     pids = node_pids(proc.pid)
     _wait_sim_time(proc, seen, 1.0)
     os.kill(pids["recorder"], signal.SIGSTOP)
-    time.sleep(2.5)  # the fault itself: 2.5 s without the recorder (> 1 s of history)
+    time.sleep(1.5)  # the fault itself: 1.5 s without the recorder
+    os.kill(pids["recorder"], signal.SIGCONT)
+    _, rest = proc.communicate(timeout=300)
+    err = "".join(seen) + rest
+    assert proc.returncode == 0, err
+    (bag,) = (tmp_path / "bags").iterdir()
+    assert len(_stamps_ns(bag, JS)) == 4000
+    assert len(_stamps_ns(bag, "/spacebot/momentum")) == 4000
+
+
+def test_a_bag_short_of_messages_says_exactly_which_steps_it_is_missing(env, tmp_path):
+    """The recorder is frozen (SIGSTOP) for longer than the publishers' 5 s of history, in a
+    realtime run: messages are lost. The run fails, and metadata.yaml and the summary name
+    the missing steps of every per-step topic, exactly those absent from the bag."""
+    import yaml
+
+    proc = _bringup(tmp_path, env, "--duration", "9.0", "--mode", "realtime")
+    seen = _wait_started(proc)
+    pids = node_pids(proc.pid)
+    _wait_sim_time(proc, seen, 1.0)
+    os.kill(pids["recorder"], signal.SIGSTOP)
+    time.sleep(7.0)  # the fault itself: 7 s without the recorder (> 5 s of history)
     os.kill(pids["recorder"], signal.SIGCONT)
     _, rest = proc.communicate(timeout=300)
     err = "".join(seen) + rest

@@ -60,8 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def execute(run: Bringup) -> int:
+    from spacebot_ros.analysis import method_report
     from spacebot_ros.bag.writer import new_run_dir
-    from spacebot_ros.sim.summary import format_summary
 
     params = run.params
 
@@ -116,10 +116,8 @@ def execute(run: Bringup) -> int:
     if result is not None:
         baseline = None
         if run.args.baseline and result.metrics["tracking_error_deg"].get("count"):
-            from spacebot_ros.sim.method_report import run_baseline
-
-            baseline = run_baseline(params)
-        print(format_summary(result, params, baseline))
+            baseline = method_report.run_baseline(params)
+        print(method_report.report(result, params, baseline))
         print(format_timing(result, run.mode))
         if run.args.json:
             Path(run.args.json).write_text(

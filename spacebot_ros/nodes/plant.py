@@ -479,6 +479,7 @@ class PlantNode(GraphNode):
                 "angular_origin": _rel(mom1.angular_origin, m0.angular_origin),
             },
             "mismatched_torques": self.mismatched,
+            **self.batch.figures(),
             "faults": self.faults(),
             "timing": self.timing(),
             **self.ctx.loop_cpu(),

@@ -336,10 +336,6 @@ def run_node(
         else:
             ctx.drive_clock()
     freeze_parameters(node)
-    if section in LOOP_NODES and params["run.mode"] == "realtime":
-        why_not = set_realtime_priority(int(params["graph.rt_priority"]), ctx.warn)
-        if why_not and params["graph.rt_priority"] > 0:
-            ctx.warn(f"running without real-time priority: {why_not}")
     impl = build(ctx)
 
     executor = EventsExecutor(context=context)
@@ -369,6 +365,7 @@ def run_node(
         if not ready[0]:
             if ctx.matched():
                 ready[0] = True
+                take_priority(ctx, section)  # only now: never during imports or discovery
                 control.send("ready", {"node": section})
                 impl.on_ready()
             elif time.monotonic() - start > timeout:
@@ -435,6 +432,19 @@ def run_node(
         node.destroy_node()
         context.try_shutdown()
     return ctx.exit_code
+
+
+def take_priority(ctx: NodeContext, section: str) -> None:
+    """graph.rt_priority for the nodes graph.rt_nodes names (realtime only; nodes/priority.py):
+    the loop thread (this one: the executor's) or every thread of the node."""
+    p = ctx.params
+    wanted = ("plant", "controller") if p["graph.rt_nodes"] == "torque_path" else LOOP_NODES
+    if p["run.mode"] != "realtime" or section not in wanted or int(p["graph.rt_priority"]) <= 0:
+        return
+    why_not = set_realtime_priority(int(p["graph.rt_priority"]), ctx.warn,
+                                    all_threads=p["graph.rt_threads"] == "all")
+    if why_not:
+        ctx.warn(f"running without real-time priority: {why_not}")
 
 
 def entry(main: Callable[[], int]) -> None:

@@ -98,12 +98,24 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
     ),
     "graph.rt_priority": _i(
         0,
-        "Realtime runs: SCHED_FIFO priority of a loop node's (plant, planner, controller) "
-        "loop thread, under a 200 ms run-without-blocking budget (RLIMIT_RTTIME; past it "
-        "the thread drops to the normal scheduler); DDS threads and the recorder never get "
-        "one; lockstep ignores it; 0: none",
+        "Realtime runs: SCHED_FIFO priority of the graph.rt_nodes' graph.rt_threads, taken "
+        "once their endpoints matched, under a 200 ms run-without-blocking budget "
+        "(RLIMIT_RTTIME; past it they drop to the normal scheduler); the recorder and the "
+        "viewer never get one; lockstep ignores it; 0: none",
         0,
         99,
+    ),
+    "graph.rt_nodes": _s(
+        "torque_path",
+        "With graph.rt_priority: which nodes take it. torque_path: the plant and the "
+        "controller (the pipelined planner may lag a step); loop: the planner too",
+        ("torque_path", "loop"),
+    ),
+    "graph.rt_threads": _s(
+        "all",
+        "With graph.rt_priority: loop: the executor's thread only; all: every thread of the "
+        "node, DDS's receive threads included (a state then wakes the controller at once)",
+        ("loop", "all"),
     ),
     "graph.start_delay": _d(
         0.5,

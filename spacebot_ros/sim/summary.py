@@ -2,23 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 
-def format_summary(result: Any, params: Any = None,
-                   baseline: Mapping[str, Any] | None = None) -> str:
-    """A short, readable table of what the run gave; with ``params`` also what ran, the
-    paper's Tables 3-6 beside ours and the base against ``baseline`` (sim.method_report)."""
-    text = _table(result)
-    if params is None:
-        return text
-    from spacebot_ros.sim.method_report import method_lines
-
-    return "\n".join([text, *method_lines(result.metrics, params, result.sim_time, baseline)])
-
-
-def _table(result: Any) -> str:
+def format_summary(result: Any) -> str:
+    """A short, readable table of what the run gave (analysis.method_report adds what ran,
+    the paper's columns and the baseline)."""
     m = result.metrics
     lo, hi = m["window_s"]
     hi = min(hi, result.sim_time) if m["tracking_error_deg"]["count"] else hi  # as covered

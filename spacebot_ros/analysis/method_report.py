@@ -1,5 +1,7 @@
 """What a run ran, how it compares with the paper, and what the base did against the baseline.
 
+``spacebot-sim`` and ``spacebot-bringup`` print these under sim.summary's table.
+
 The lines ``make run`` and ``make sim`` print under the result table (simulator and node graph
 alike, from the same metrics):
 
@@ -167,6 +169,14 @@ def base_line(metrics: Mapping[str, Any], baseline: Mapping[str, Any] | None) ->
             f"{b_om:.4f} deg/s; this run's base turned {_ratio(b_drift, drift)} less, "
             f"mean |omega0| {_ratio(b_om, mean_abs)} lower")
     return lines
+
+
+def report(result: Any, params: Params, baseline: Mapping[str, Any] | None = None) -> str:
+    """sim.summary's table of ``result`` (a SimResult or the graph's), then method_lines."""
+    from spacebot_ros.sim.summary import format_summary
+
+    return "\n".join([format_summary(result),
+                      *method_lines(result.metrics, params, result.sim_time, baseline)])
 
 
 def method_lines(metrics: Mapping[str, Any], params: Params, sim_time: float,
