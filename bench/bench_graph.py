@@ -31,7 +31,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "default.yaml"
-NODES = ("plant", "planner", "controller", "recorder")
+NODES = ("plant", "planner", "controller", "recorder", "viewer")
 
 
 def run(
@@ -93,7 +93,14 @@ def run(
         "cpu_core_percent": {
             n: 100 * reports[n]["cpu_loop_s"] / wall for n in NODES if n in reports
         },
+        "watchdog_trips": plant.get("faults", {}).get("watchdog_trips", 0),
+        "watchdog_steps": plant.get("faults", {}).get("watchdog_steps", 0),
+        "alpha_drift_deg": plant.get("alpha_drift_deg"),
+        "planner_states": reports.get("planner", {}).get("steps"),
+        "saturated_joint_steps": reports.get("controller", {}).get("saturated_joint_steps"),
+        "exit_ok": bool(res.get("ok")),
     }
+    row["cpu_ms_per_step_all"] = sum(row["cpu_ms_per_step"].values())
     m = res.get("metrics", {})
     if m.get("tracking_error_deg", {}).get("count"):
         row["tables"] = {  # the paper's Tables 4 and 5-6 over run.metrics_window

@@ -115,7 +115,9 @@ def s5_overrides(n_joints: int, torque_limit: float | None) -> dict[str, dict[st
 
     cfg = config_dir() if (config_dir() / S5_PRESET).is_file() else Path(__file__).resolve(
     ).parents[2] / "config"
-    s5 = load_params([cfg / "default.yaml", cfg / S5_PRESET])
+    # the preset names no planner (it takes config/planner_arns_payload.yaml's): without one
+    # the S5 scheme is refused over the default's holding planner
+    s5 = load_params([cfg / "default.yaml", cfg / "planner_arns_payload.yaml", cfg / S5_PRESET])
     ctrl = {k: s5.get("controller", k) for k in CONTROLLER_PARAMS}
     if torque_limit is not None:
         ctrl["torque_limit"] = [float(torque_limit)] * n_joints
