@@ -91,6 +91,8 @@ def _ratio(paper: float, ours: float) -> str:
     if not (math.isfinite(paper) and math.isfinite(ours)) or ours == 0.0:
         return "-"
     r = abs(paper) / abs(ours)
+    if r > 9999:  # a signed mean next to zero: the ratio says only "far smaller"
+        return ">9999x"
     return f"{r:.0f}x" if r >= 10 else f"{r:.2f}x"
 
 
