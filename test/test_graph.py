@@ -233,8 +233,9 @@ def test_recorder_takes_its_messages_in_batches_and_loses_none(lockstep_a, locks
         _ok(run)
         reports = run.result["reports"]
         assert reports["recorder"]["lost_batches"] == 0
-        for node, per_step in (("plant", 2), ("planner", 1), ("controller", 2)):
-            # plant: momentum and /clock; planner: the reference; controller: torque, terms
+        for node, per_step in (("plant", 5), ("planner", 1), ("controller", 2)):
+            # plant: the state on its three topics, momentum, /clock; planner: the reference;
+            # controller: torque, terms
             assert reports[node]["batches_sent"] == STEPS // 20, node
             assert reports[node]["batched_messages"] == per_step * STEPS, node
 

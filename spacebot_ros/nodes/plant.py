@@ -84,7 +84,9 @@ class PlantNode(GraphNode):
         from spacebot_ros.nodes.batch import RecordBatcher
         from spacebot_ros.viz.markers import decimation
 
-        live = {"momentum": self.mom_pub, **({"clock": self.clock_pub} if self.lockstep else {})}
+        live = {"joint_states": self.js_pub, "base_twist": self.twist_pub,
+                "base_pose": self.pose_pub, "momentum": self.mom_pub,
+                **({"clock": self.clock_pub} if self.lockstep else {})}
         self.batch = RecordBatcher(ctx, "plant", live, ctx.batch_steps)
         self.view_pub = (ctx.publisher("view_state", Float64MultiArray) if ctx.batched
                          else None)
@@ -316,14 +318,15 @@ class PlantNode(GraphNode):
             self.pub_time[meas.step] = time.perf_counter()
             self.state_pub.publish(state)
             self._trace_published(meas.step)
-            # the recorder writes these three from loop_state: sent only while someone else
-            # (ros2 topic echo, a node of yours) listens
-            if self.js_pub.get_subscription_count():
-                self.js_pub.publish(c.joint_states.encode(t_ns, js_values))
-            if self.twist_pub.get_subscription_count():
-                self.twist_pub.publish(c.base_twist.encode(t_ns, meas.base_twist))
-            if self.pose_pub.get_subscription_count():
-                self.pose_pub.publish(c.pose_bytes(t_ns, meas.base_pose))
+            # the three topics of the state: to the recorder in the batch (graph.batch_steps;
+            # without, it writes them from loop_state), to anyone else who listens (ros2
+            # topic echo, a node of yours) as themselves
+            if self.batch.wants("joint_states"):
+                self.batch.record("joint_states", t_ns, c.joint_states.encode(t_ns, js_values))
+            if self.batch.wants("base_twist"):
+                self.batch.record("base_twist", t_ns, c.base_twist.encode(t_ns, meas.base_twist))
+            if self.batch.wants("base_pose"):
+                self.batch.record("base_pose", t_ns, c.pose_bytes(t_ns, meas.base_pose))
         else:  # graph.loop_state false: the loop takes the three topics
             js = c.joint_states.encode(t_ns, js_values)
             twist = c.base_twist.encode(t_ns, meas.base_twist)
@@ -333,6 +336,8 @@ class PlantNode(GraphNode):
             self.twist_pub.publish(twist)
             self.pose_pub.publish(pose)
             self._trace_published(meas.step)
+            for key, raw in (("joint_states", js), ("base_twist", twist), ("base_pose", pose)):
+                self.batch.copy(key, t_ns, raw)  # the recorder's, with batches
         if (self.view_pub is not None and meas.step % self.view_every == 0
                 and self.view_pub.get_subscription_count()):
             if state is None:

@@ -151,7 +151,8 @@ class RecorderNode(GraphNode):
         # graph.loop_state: the plant's state comes once, as loop_state; its joint_states,
         # base_twist and base_pose are written from it, by the plant's own codecs (the bytes
         # the plant publishes on those topics), not taken three times more over DDS
-        self.from_state = ctx.loop_state and all(k in self.specs for k in STATE_TOPIC_KEYS)
+        self.from_state = (ctx.loop_state and not ctx.batched
+                           and all(k in self.specs for k in STATE_TOPIC_KEYS))
         if self.from_state:
             from spacebot_ros.nodes.codec import LoopCodecs
 

@@ -49,8 +49,9 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
 # graph.batch_steps > 0: who no longer takes a topic itself (it comes in a batch, in
 # loop_reference or in view_state); only watchers (ros2 topic echo) and nodes of yours do
 BATCHED_AWAY: dict[str, frozenset[str]] = {
-    "recorder": frozenset({"momentum", "clock", "reference", "identifier_state",
-                           "payload_estimate", "torque_cmd", "controller_terms", "pso_state"}),
+    "recorder": frozenset({"loop_state", "joint_states", "base_twist", "base_pose", "momentum",
+                           "clock", "reference", "identifier_state", "payload_estimate",
+                           "torque_cmd", "controller_terms", "pso_state"}),
     "viewer": frozenset({"loop_state", "joint_states", "base_twist", "base_pose"}),
     "controller": frozenset({"reference", "payload_estimate"}),
 }
