@@ -27,7 +27,8 @@ PLANNER = CFG / "planner_arns_payload.yaml"
 CASES: dict[str, list[Path]] = {
     "default": [CFG / "default.yaml"],
     **{s: [CFG / "default.yaml", PLANNER, CFG / "schemes" / f"{s}_1khz.yaml"]
-       for s in ("s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm")},
+       for s in ("s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm",
+                 "s5_model_pso_elm")},
 }
 
 

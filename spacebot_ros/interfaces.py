@@ -7,8 +7,9 @@ a user-defined planner or controller plugs into both by implementing them (READM
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -69,6 +70,43 @@ def lead_reference(ref: Reference, t: float, dt: float, steps: int = 1) -> Refer
     """
     lead = ref.q_d + dt * ref.qd_d if steps == 1 else ref.q_d + (steps * dt) * ref.qd_d
     return Reference(t, lead, ref.qd_d.copy(), ref.qdd_d.copy())
+
+
+def planner_view(params: Mapping[str, Any]) -> dict[str, Any]:
+    """A planner's parameters (shared keys + its section): with ``run.planner_every`` = M it
+    sees every M-th state, so its own step (its q_d integrator, filters) is M run.dt; its
+    windows count its samples. The simulator and the planner node build it from this."""
+    every = int(params.get("run.planner_every", 1))
+    return dict(params) if every == 1 else {**params, "run.dt": every * float(params["run.dt"])}
+
+
+def first_served(j: int, pipelined: bool) -> int:
+    """The first step the planner's answer to state ``j`` serves: j, or with the planner one
+    step ahead j + 1 (state 0's answer also serves step 0)."""
+    return j + 1 if pipelined else j
+
+
+def serving_answer(k: int, every: int, pipelined: bool) -> int:
+    """Which state's answer serves step ``k`` when the planner runs on every ``every``-th
+    state (``run.planner_every``): the newest one answered in time, M floor((k - p) / M)."""
+    if pipelined:
+        return 0 if k == 0 else every * ((k - 1) // every)
+    return every * (k // every)
+
+
+def first_step_serving(k: int, every: int, pipelined: bool) -> int:
+    """The first step served by the answer that serves step ``k`` (``serving_answer``): the
+    step whose reference the planner sent for it."""
+    if pipelined and k == 0:
+        return 0
+    return first_served(serving_answer(k, every, pipelined), pipelined)
+
+
+def served_reference(first: Reference, s: int, k: int, t: float, dt: float) -> Reference:
+    """Step ``k``'s reference from the reference of step ``s`` <= k, the first one an answer
+    serves: itself at k = s, else carried forward k - s steps (``lead_reference``). The node
+    graph's controller and the simulator both go through here, so lockstep stays bit for bit."""
+    return first if k == s else lead_reference(first, t, dt, k - s)
 
 
 def saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

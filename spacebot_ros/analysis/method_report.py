@@ -73,6 +73,9 @@ def describe_method(params: Params) -> list[str]:
             else f"{1.0 / shared['run.dt']:g} Hz zero-order hold")
     if shared["run.pipeline_planner"]:
         loop += ", planner one step ahead"
+    if int(shared.get("run.planner_every", 1)) > 1:
+        every = int(shared["run.planner_every"])
+        loop += f", planner at {1.0 / (every * shared['run.dt']):g} Hz (every {every} states)"
     return [
         f"scenario   : {obj}, disturbance {'on' if plant['disturbance.enabled'] else 'off'}, "
         f"{shared['run.duration']:g} s (run.name {shared['run.name']!r})",

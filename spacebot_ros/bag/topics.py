@@ -68,6 +68,11 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
         "/spacebot/loop_reference", "std_msgs/msg/Float64MultiArray", stamp="label",
         recorded=False,
     ),
+    # run.planner_every = M > 1: loop_state's states the planner takes, every M-th
+    "plan_state": TopicSpec(
+        "/spacebot/plan_state", "std_msgs/msg/Float64MultiArray", per_step=False,
+        stamp="label", recorded=False,
+    ),
     # graph.batch_steps > 0: loop_state's states at graph.view_rate, for the viewer (no 1 kHz
     # subscription off the loop)
     "view_state": TopicSpec(

@@ -156,6 +156,11 @@ def configure(args: argparse.Namespace) -> Config:
     graph["graph.torque_limit"] = [float(x) for x in params.values["controller"]["torque_limit"]]
     graph["graph.view_rate"] = float(params.values["viewer"]["rate"])  # the viewer's states
     graph.update(graph_over)
+    from spacebot_ros.nodes.wiring import wiring_problems
+
+    problems = wiring_problems({**params.shared, **graph})
+    if problems:
+        raise ConfigError(problems)
     graph["graph.recorder"] = not args.no_record
     graph["graph.viewer"] = not args.no_viewer
     return Config(params, files, overrides, graph)

@@ -63,6 +63,7 @@ class RecordBatcher:
             self.pub = ctx.publisher(BATCH_TOPIC[producer], RecordBatch)
             ctx.batch_publishers.append(self.pub)
         self.sequence = 0
+        self.first_step: int | None = None  # the first step of the batch being collected
         self.parts: list[bytes] = []
         self.keys = array.array("B")
         self.stamps = array.array("q")
@@ -94,13 +95,19 @@ class RecordBatcher:
             self.stamps.append(t_ns)
 
     def end_step(self, step: int) -> None:
-        """Step ``step``'s messages are all in: send the batch when it holds ``every`` steps or
-        the run's last step is done."""
-        if self.batching and ((step + 1) % self.every == 0 or step >= self.steps - 1):
+        """Messages up to step ``step`` are all in: send the batch once it spans ``every``
+        steps or the run's last step is done (a realtime controller may skip steps, a
+        multi-rate planner adds several at once)."""
+        if not self.batching:
+            return
+        if self.first_step is None:
+            self.first_step = step
+        if step - self.first_step + 1 >= self.every or step >= self.steps - 1:
             self.flush()
 
     def flush(self) -> None:
         """Send what has been collected (nothing when empty)."""
+        self.first_step = None
         if not self.parts or self.pub is None:
             return
         msg = self.msg

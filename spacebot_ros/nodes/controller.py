@@ -54,12 +54,12 @@ class ControllerNode(GraphNode):
         from std_msgs.msg import Float64MultiArray
 
         from spacebot_ros.factory import make_controller  # here: --help needs no Pinocchio
-        from spacebot_ros.interfaces import after_step, lead_reference
+        from spacebot_ros.interfaces import after_step, first_step_serving, served_reference
 
         self.controller = make_controller(ctx.params)
         self.offers = callable(getattr(self.controller, "diagnostics", None))
         self.after_step = after_step
-        self.lead = lead_reference
+        self.served, self.first_step_serving = served_reference, first_step_serving
         self.tau_pub = ctx.publisher("torque_cmd", Float64MultiArray)
         self.terms_pub = ctx.publisher("controller_terms", ControllerTerms)
         self.pso_pub = ctx.publisher("pso_state", PsoState)
@@ -73,15 +73,22 @@ class ControllerNode(GraphNode):
         self.join_estimate = self.uses_estimate and ctx.mode == "lockstep" and not ctx.batched
         # Realtime with the planner one step ahead: the controller never waits for it. It
         # answers each state at once with the newest reference it holds for that step or
-        # before, q_d advanced to the step (interfaces.lead_reference); lockstep joins by stamp.
-        self.newest_ref = ctx.mode == "realtime" and bool(ctx.params["run.pipeline_planner"])
-        self.state = PlantStateInput(ctx, self.on_state, with_reference=not self.newest_ref,
+        # before, q_d advanced to the step (interfaces.served_reference); lockstep joins by
+        # stamp. With run.planner_every = M > 1 an answer serves M steps: the controller
+        # keeps the references by the step they first serve and carries them forward, in
+        # lockstep waiting for exactly the one that serves the state (as the simulator).
+        self.every = ctx.planner_every
+        self.pipeline = bool(ctx.params["run.pipeline_planner"])
+        self.newest_ref = ctx.mode == "realtime" and (self.pipeline or self.every > 1)
+        self.lookup = self.newest_ref or self.every > 1
+        self.state = PlantStateInput(ctx, self.on_state, with_reference=not self.lookup,
                                      extra_keys=("est",) if self.join_estimate else ())
-        self.refs: dict[int, Any] = {}  # newest_ref: stamp -> reference values (last few)
+        self.refs: dict[int, Any] = {}  # lookup: first step served -> values (last few)
+        self.parked: tuple[int, dict[str, Any]] | None = None  # lockstep: waits for its ref
         self.late_references = 0  # newest_ref: states answered with an older step's reference
         self.no_reference = 0  # newest_ref: states before any reference (not answered)
         self.late_by = [0, 0, 0, 0]  # newest_ref: late by 1, 2, 3, >= 4 steps
-        if self.newest_ref:
+        if self.lookup:
             from trajectory_msgs.msg import JointTrajectory
 
             from spacebot_ros.nodes.convert import LoopInput
@@ -106,7 +113,7 @@ class ControllerNode(GraphNode):
             "pso_state": self.pso_pub}, ctx.batch_steps)
         self.estimate_in_ref = ctx.batched and self.uses_estimate
         self.ref_size = self.state.codecs.reference_size
-        self.tail: Any = None  # newest_ref: the estimate of the reference in use
+        self.tail: Any = None  # lookup: the estimate of the reference in use
         self.estimates = 0
         self.codecs = self.state.codecs
         self.saturations = 0
@@ -121,16 +128,19 @@ class ControllerNode(GraphNode):
         if not self.state.finite(got):
             self.nonfinite += 1
             return
+        ref = self.reference_for(t_ns) if self.lookup else self.state.reference(t_ns, got)
+        if ref is None:
+            if self.newest_ref:
+                self.no_reference += 1
+            else:  # lockstep, multi-rate: answered once the reference serving it is in
+                self.parked = (t_ns, got)
+            return
         self.ctx.sim_time(t_ns)
         meas = self.state.measurement(t_ns, got)
-        ref = self.reference_for(t_ns) if self.newest_ref else self.state.reference(t_ns, got)
-        if ref is None:
-            self.no_reference += 1
-            return
         if self.join_estimate:
             self.controller.set_payload_estimate(estimate_from(got["est"]))
         elif self.estimate_in_ref:  # loop_reference's tail: the estimate of the same step
-            tail = self.tail if self.newest_ref else got["ref"][self.ref_size:]
+            tail = self.tail if self.lookup else got["ref"][self.ref_size:]
             self.controller.set_payload_estimate(estimate_from(tail))
         out = self.controller.step(meas, ref)
         raw = self.codecs.torque.encode(t_ns, out.tau)
@@ -165,31 +175,43 @@ class ControllerNode(GraphNode):
             )
 
     def on_reference(self, raw: bytes) -> None:
-        """newest_ref: keep the last few references by stamp."""
+        """lookup: keep the last few references by the step they first serve; a state
+        parked for one of them is answered now."""
         got = self.ref_in(raw)
         if got is None or not np.all(np.isfinite(got[1][: self.ref_size])):
             return
-        self.refs[got[0]] = got[1]
+        self.refs[self.ctx.time.step_of(got[0])] = got[1]
         if len(self.refs) > 4:
             del self.refs[min(self.refs)]
+        if self.parked is not None:
+            t_ns, state = self.parked
+            self.parked = None
+            self.on_state(t_ns, state)
 
     def reference_for(self, t_ns: int) -> Any:
-        """newest_ref: the reference of step ``t_ns``, else the newest before it with q_d
-        advanced by its qdot_d to this step (counted late); None before any reference."""
-        have = [s for s in self.refs if s <= t_ns]
-        if not have:
-            return None
-        s = max(have)
-        values = self.refs[s]
-        ref = reference_from(self.ctx.time, s, values[: self.ref_size])
-        self.tail = values[self.ref_size:]
-        if s == t_ns:
-            return ref
-        self.late_references += 1
+        """lookup: step ``t_ns``'s reference from the answer serving it, carried forward
+        (interfaces.served_reference). Lockstep: None until that answer's reference is in.
+        Realtime: the newest held, counted late when older than the one due; None before
+        any reference."""
         time_ = self.ctx.time
-        steps = time_.step_of(t_ns) - time_.step_of(s)
-        self.late_by[min(steps, len(self.late_by)) - 1] += 1
-        return self.lead(ref, time_.t_of(time_.step_of(t_ns)), time_.dt, steps)
+        k = time_.step_of(t_ns)
+        want = self.first_step_serving(k, self.every, self.pipeline)
+        if not self.newest_ref:
+            if want not in self.refs:
+                return None
+            s = want
+        else:
+            have = [s for s in self.refs if s <= k]
+            if not have:
+                return None
+            s = max(have)
+            if s < want:
+                self.late_references += 1
+                self.late_by[min(want - s, len(self.late_by)) - 1] += 1
+        values = self.refs[s]
+        first = reference_from(time_, s * time_.dt_ns, values[: self.ref_size])
+        self.tail = values[self.ref_size:]
+        return self.served(first, s, k, time_.t_of(k), time_.dt)
 
     def on_estimate(self, msg: Any) -> None:
         """PayloadEstimate in: joined with its state (lockstep) or adopted as the newest."""

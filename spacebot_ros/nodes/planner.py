@@ -36,9 +36,10 @@ class PlannerNode(GraphNode):
         from trajectory_msgs.msg import JointTrajectory
 
         from spacebot_ros.factory import make_planner  # here: --help needs no Pinocchio
-        from spacebot_ros.interfaces import lead_reference
+        from spacebot_ros.interfaces import lead_reference, planner_view, served_reference
 
-        self.planner = make_planner(ctx.params)
+        # run.planner_every = M: this planner sees every M-th state, at M run.dt a step
+        self.planner = make_planner(planner_view(ctx.params))
         self.offers = callable(getattr(self.planner, "diagnostics", None))
         self.ref_pub = ctx.publisher("reference", JointTrajectory)
         self.ident_pub = ctx.publisher("identifier_state", IdentifierState)
@@ -47,7 +48,8 @@ class PlannerNode(GraphNode):
         self.estimate = getattr(self.planner, "payload_estimate", None)
         self.est_pub = ctx.publisher("payload_estimate", PayloadEstimate)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
-        self.state = PlantStateInput(ctx, self.on_state)
+        self.state = PlantStateInput(
+            ctx, self.on_state, state_key="plan_state" if ctx.planner_every > 1 else "loop_state")
         self.codecs = self.state.codecs
         # graph.batch_steps: the controller gets the reference and the estimate as one
         # loop_reference message; the recorder its reference, estimate and identifier state
@@ -69,6 +71,9 @@ class PlannerNode(GraphNode):
         self.lead = lead_reference
         self.dt = float(ctx.params["run.dt"])
         self.steps = int(round(float(ctx.params["run.duration"]) / self.dt))
+        self.every = ctx.planner_every  # run.planner_every: the answers carried forward
+        self.served = served_reference
+        self.last_served = 0
         self.t_ns = 0
         self.diag_timer = ctx.node.create_timer(1.0, self.publish_diagnostics)  # sim time
 
@@ -79,11 +84,12 @@ class PlannerNode(GraphNode):
         ref = self.planner.step(meas)
         est = self.estimate() if self.estimate is not None else None
         k = self.ctx.time.step_of(t_ns)
+        # the reference of the first step the answer serves (interfaces.first_served): step
+        # k, or one step ahead k + 1 (state 0's answer also serves step 0 itself)
         if not self.pipeline or k == 0:
-            self.publish(t_ns, ref, est)
-        if self.pipeline and k + 1 < self.steps:  # one step ahead: the reference of step k+1
-            self.publish(t_ns + self.ctx.time.dt_ns,
-                         self.lead(ref, self.ctx.time.t_of(k + 1), self.dt), est)
+            self.publish(k, ref, est)
+        if self.pipeline and k + 1 < self.steps:
+            self.publish(k + 1, self.lead(ref, self.ctx.time.t_of(k + 1), self.dt), est)
         self.state.timed(time.perf_counter() - t0)
         self.state.mark_published(t_ns)
         self.t_ns = t_ns
@@ -94,12 +100,15 @@ class PlannerNode(GraphNode):
                 if self.batch.wants("identifier_state"):
                     self.batch.record("identifier_state", t_ns, encode.identifier_state(t_ns, d))
                 self.identifier_updates += 1
-        self.batch.end_step(k)
+        self.batch.end_step(self.last_served)
 
-    def publish(self, t_ns: int, ref: Any, est: Any) -> None:
-        """The reference (and payload estimate) serving step ``t_ns``: to the controller
-        first (loop_reference with batches, else reference and payload_estimate), then the
-        recorder's copies into the batch."""
+    def publish(self, s: int, ref: Any, est: Any) -> None:
+        """The reference (and payload estimate) of step ``s``, the first step this answer
+        serves: to the controller first (loop_reference with batches, else reference and
+        payload_estimate), then the recorder's copies into the batch: one reference per step
+        the answer serves (run.planner_every > 1: carried forward, interfaces.served_reference,
+        as the controller and the simulator carry it)."""
+        t_ns = s * self.ctx.time.dt_ns
         values = np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d))
         if self.loop_ref_pub is not None:
             tail = self.no_estimate if est is None else np.array(
@@ -107,10 +116,21 @@ class PlannerNode(GraphNode):
                 float)
             self.loop_ref_pub.publish(
                 self.codecs.loop_reference.encode(t_ns, np.concatenate((values, tail))))
-        if self.batch.wants("reference"):
-            self.batch.record("reference", t_ns, self.codecs.reference.encode(t_ns, values))
-        if self.estimate is not None and self.batch.wants("payload_estimate"):
-            self.batch.record("payload_estimate", t_ns, encode.payload_estimate(t_ns, est))
+        end = s + 1 if (self.pipeline and s == 0) else min(s + self.every, self.steps)
+        for i in range(s, end):
+            if i == s:
+                step_ns, step_values = t_ns, values
+            else:
+                led = self.served(ref, s, i, self.ctx.time.t_of(i), self.dt)
+                step_ns = i * self.ctx.time.dt_ns
+                step_values = np.concatenate((led.q_d, led.qd_d, led.qdd_d))
+            if self.batch.wants("reference"):
+                self.batch.record("reference", step_ns,
+                                  self.codecs.reference.encode(step_ns, step_values))
+            if self.estimate is not None and self.batch.wants("payload_estimate"):
+                self.batch.record("payload_estimate", step_ns,
+                                  encode.payload_estimate(step_ns, est))
+        self.last_served = max(self.last_served, end - 1)
 
     def flush(self) -> None:
         self.batch.flush()

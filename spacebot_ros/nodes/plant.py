@@ -91,6 +91,10 @@ class PlantNode(GraphNode):
         self.view_pub = (ctx.publisher("view_state", Float64MultiArray) if ctx.batched
                          else None)
         self.view_every = decimation(float(p["graph.view_rate"]), float(p["run.dt"]))
+        # run.planner_every = M > 1: the planner takes every M-th state on plan_state
+        self.plan_every = ctx.planner_every
+        self.plan_pub = (ctx.publisher("plan_state", Float64MultiArray) if self.plan_every > 1
+                         else None)
         self.torque_in = convert.LoopInput(
             "torque_cmd", self.codecs.torque, Float64MultiArray, self.plant.n
         )
@@ -338,6 +342,10 @@ class PlantNode(GraphNode):
             self._trace_published(meas.step)
             for key, raw in (("joint_states", js), ("base_twist", twist), ("base_pose", pose)):
                 self.batch.copy(key, t_ns, raw)  # the recorder's, with batches
+        if self.plan_pub is not None and meas.step % self.plan_every == 0:
+            if state is None:
+                state = c.state_bytes(t_ns, js_values, meas.base_twist, meas.base_pose)
+            self.plan_pub.publish(state)
         if (self.view_pub is not None and meas.step % self.view_every == 0
                 and self.view_pub.get_subscription_count()):
             if state is None:

@@ -38,6 +38,7 @@ from spacebot_ros.nodes.wiring import (
     PROTOCOL,
     expected_subscribers,
     topic_name,
+    wiring_problems,
 )
 from spacebot_ros.params.loader import ConfigError
 
@@ -127,6 +128,11 @@ class NodeContext:
         return int(self.params.get("graph.batch_steps", 0))
 
     @property
+    def planner_every(self) -> int:
+        """run.planner_every: the planner's states are every this-many-th (multi-rate)."""
+        return int(self.params.get("run.planner_every", 1))
+
+    @property
     def batched(self) -> bool:
         return self.batch_steps > 0
 
@@ -142,7 +148,8 @@ class NodeContext:
         )
         self.publishers.append(
             (pub, expected_subscribers(key, self.with_recorder, self.with_viewer,
-                                       self.loop_state, self.batched) if expect else 0)
+                                       self.loop_state, self.batched, self.planner_every)
+             if expect else 0)
         )
         return pub
 
@@ -326,6 +333,14 @@ def run_node(
     except ConfigError as exc:
         node.get_logger().error(str(exc))
         control.send("error", {"message": str(exc)})
+        node.destroy_node()
+        context.try_shutdown()
+        return EXIT_BAD_INPUT
+    problems = wiring_problems(params)
+    if problems:
+        message = "invalid parameters:\n  " + "\n  ".join(problems)
+        node.get_logger().error(message)
+        control.send("error", {"message": message})
         node.destroy_node()
         context.try_shutdown()
         return EXIT_BAD_INPUT

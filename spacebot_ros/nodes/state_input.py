@@ -33,6 +33,7 @@ class PlantStateInput:
         on_state: Callable[[int, dict[str, Any]], None],
         with_reference: bool = False,
         extra_keys: tuple[str, ...] = (),
+        state_key: str = "loop_state",
     ) -> None:
         from geometry_msgs.msg import PoseStamped, TwistStamped
         from sensor_msgs.msg import JointState
@@ -52,7 +53,7 @@ class PlantStateInput:
                 "state": convert.LoopInput("loop_state", c.loop_state, Float64MultiArray, n)
             }
             types: dict[str, Any] = {"state": Float64MultiArray}
-            topics = [("state", "loop_state")]
+            topics = [("state", state_key)]
         else:
             self.inputs = convert.plant_inputs(c, n)
             types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}

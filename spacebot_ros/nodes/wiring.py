@@ -40,6 +40,7 @@ WIRING: dict[str, tuple[str, tuple[str, ...]]] = {
     # graph.batch_steps > 0 (docs/graph.md, "Batches"): the reference and estimate in one
     # message, the viewer's states at its rate, each producer's batch for the recorder
     "loop_reference": ("planner", ("controller",)),
+    "plan_state": ("plant", ("planner",)),  # run.planner_every > 1: the planner's states
     "view_state": ("plant", ("viewer",)),
     "batch_plant": ("plant", ("recorder",)),
     "batch_planner": ("planner", ("recorder",)),
@@ -65,13 +66,18 @@ STATE_TOPIC_KEYS = ("joint_states", "base_twist", "base_pose")
 
 def expected_subscribers(
     topic_key: str, with_recorder: bool, with_viewer: bool = False, loop_state: bool = True,
-    batched: bool = False,
+    batched: bool = False, planner_every: int = 1,
 ) -> int:
     """How many of our nodes subscribe to ``topic_key`` (the recorder and the viewer only if
     the graph has them). With ``loop_state`` every one of them takes the state from
     loop_state, and none the three state topics; without, the other way round. With
-    ``batched`` (graph.batch_steps > 0) none takes what BATCHED_AWAY lists for it."""
+    ``batched`` (graph.batch_steps > 0) none takes what BATCHED_AWAY lists for it; with
+    ``planner_every`` > 1 the planner takes plan_state, not loop_state."""
     _, subs = WIRING[topic_key]
+    if topic_key == "plan_state" and planner_every == 1:
+        return 0
+    if topic_key == "loop_state" and planner_every > 1:
+        subs = tuple(s for s in subs if s != "planner")
     if (topic_key == "loop_state" and not loop_state) or (
         loop_state and topic_key in STATE_TOPIC_KEYS
     ):
@@ -88,3 +94,15 @@ def topic_name(params: Mapping[str, Any], key: str) -> str:
     if key == "clock":
         return "/clock"  # fixed: rclpy's sim time listens on /clock
     return str(params.get(f"topics.{key}", GRAPH_TOPICS[key].name))
+
+
+def wiring_problems(params: Mapping[str, Any]) -> list[str]:
+    """What the graph cannot wire as asked (bringup refuses it before starting a node, a
+    node started by hand exits 2): a multi-rate planner needs loop_reference and batches."""
+    every = int(params.get("run.planner_every", 1))
+    if every > 1 and (int(params.get("graph.batch_steps", 0)) == 0
+                      or not params.get("graph.loop_state", True)):
+        return [f"run.planner_every = {every} needs graph.batch_steps > 0 and graph.loop_state "
+                "true (the planner's answers reach the controller on loop_reference, its states "
+                "on plan_state); allowed: run.planner_every 1 with any wiring"]
+    return []

@@ -74,6 +74,12 @@ SHARED_PARAMS: dict[str, ParamSpec] = {
                                "(q_d advanced by dt qdot_d) is the reference of step k+1, so "
                                "the torque path is plant -> controller -> plant; the simulator "
                                "does the same (docs/graph.md, the critical path)"),
+    "run.planner_every": _i(1, "Multi-rate: the planner (and its identification) runs on every "
+                            "this-many-th state only, at run.dt times this, and its answer is "
+                            "carried forward to the steps it serves as the pipelined reference "
+                            "is (q_d advanced by dt qdot_d, qdot_d and qddot_d held); the "
+                            "torque's loop stays at 1 / run.dt; the simulator does the same; "
+                            "1: every step (docs/graph.md, multi-rate)", 1, 1000),
     "run.metrics_window": _da([5.0, 40.0], "Window [start, end] (s) of the paper's metrics",
                               0.0, 1e5, length=2),
     "run.name": _s("default", "Scenario name, used in the run id"),

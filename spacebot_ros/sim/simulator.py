@@ -23,7 +23,16 @@ from spacebot_ros.bag.topics import TOPICS
 from spacebot_ros.bag.writer import RunBag, new_run_dir
 from spacebot_ros.dynamics.plant import Plant
 from spacebot_ros.factory import make_controller, make_planner
-from spacebot_ros.interfaces import Controller, Planner, Reference, after_step, lead_reference
+from spacebot_ros.interfaces import (
+    Controller,
+    Planner,
+    Reference,
+    after_step,
+    first_served,
+    lead_reference,
+    planner_view,
+    served_reference,
+)
 from spacebot_ros.metrics import WindowStats
 from spacebot_ros.params import Params
 from spacebot_ros.runinfo import run_info_json, run_summary_json
@@ -58,7 +67,9 @@ class Simulator:
                  controller: Controller | None = None) -> None:
         self.params = params
         self.plant = Plant(params.node("plant"))
-        self.planner = planner or make_planner(params.node("planner"))
+        # run.planner_every = M: the planner runs on every M-th state, so it steps M dt at a time
+        self.planner_every = int(params.shared["run.planner_every"])
+        self.planner = planner or make_planner(planner_view(params.node("planner")))
         self.controller = controller or make_controller(params.node("controller"))
         self.names = list(params.shared["robot.joint_names"])
         self.dt = float(params.shared["run.dt"])
@@ -95,16 +106,26 @@ class Simulator:
         start = time.perf_counter()
         last_report = start
         meas = self.plant.measure()
-        ahead: tuple[Reference, Any] | None = None  # planned from the previous state
+        # (s, reference of step s, estimate): the answer serving now, and one planned ahead
+        serving: tuple[int, Reference, Any] | None = None
+        ahead: tuple[int, Reference, Any] | None = None
+        every = self.planner_every
         try:
             for k in range(self.steps):
-                ref = self.planner.step(meas)
-                est = self.planner.payload_estimate() if self.estimate_link else None
-                if self.pipeline:  # step k takes what state k-1 planned (state 0: its own)
-                    planned = (lead_reference(ref, (k + 1) * self.dt, self.dt), est)
-                    if ahead is not None:
-                        ref, est = ahead
-                    ahead = planned
+                if ahead is not None and ahead[0] == k:  # planned from an earlier state
+                    serving, ahead = ahead, None
+                if k % every == 0:  # the planner's state (every one with planner_every 1)
+                    answer = self.planner.step(meas)
+                    est = self.planner.payload_estimate() if self.estimate_link else None
+                    if not self.pipeline:
+                        serving = (k, answer, est)
+                    else:  # one step ahead: serves from k + 1 (state 0's also step 0)
+                        if k == 0:
+                            serving = (0, answer, est)
+                        ahead = (first_served(k, True),
+                                 lead_reference(answer, (k + 1) * self.dt, self.dt), est)
+                s_first, first, est = serving
+                ref = served_reference(first, s_first, k, k * self.dt, self.dt)
                 if self.estimate_link:
                     self.controller.set_payload_estimate(est)
                 err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
