@@ -7,6 +7,7 @@ sees the same machine, recorder and viewer on, 10 s:
   the previous revision);
 * ``now``: the defaults (a RecordBatch per producer every 20 steps, loop_reference, the
   viewer on view_state);
+* with ``--planner-every M``: ``now`` with the planner on every M-th state (multi-rate);
 * with ``--priorities``: ``now`` with ``--priority N`` on every thread of the plant and the
   controller (``graph.rt_threads=all``, the default with a priority) and on their loop
   threads only (``graph.rt_threads=loop``).
@@ -17,7 +18,7 @@ deliveries per step of the wiring (computed from wiring.WIRING for the run's con
 lockstep rows: the real-time factor. Medians over ``--repeat`` runs.
 
     python bench/bench_batches.py [--repeat 3] [--duration 10] [--priorities 80]
-        [--cases default,s4,s5] [--json out.json]
+        [--planner-every 4] [--cases default,s4,s5] [--json out.json]
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ TITLES = {"default": "default (hold + PD, pipelined)", "s4": "ARNS payload + S4 
           "s5": "ARNS payload + S5 1 kHz"}
 
 
-def deliveries_per_step(case: str, mode: str, batch_steps: int, view_every: int = 20) -> float:
+def deliveries_per_step(case: str, mode: str, batch_steps: int, view_every: int = 20,
+                        planner_every: int = 1) -> float:
     """DDS deliveries a step carries in this configuration (recorder and viewer on), from
     the wiring table: per-step topics x their subscribers, batches and view topics pro rata."""
     from spacebot_ros.nodes.wiring import expected_subscribers
@@ -59,7 +61,12 @@ def deliveries_per_step(case: str, mode: str, batch_steps: int, view_every: int 
         per_step.append("clock")
     if arns:  # the payload reading: an estimate and an identifier state every step
         per_step += ["payload_estimate", "identifier_state"]
-    total = float(sum(expected_subscribers(k, True, True, True, batched) for k in per_step))
+    m = planner_every
+    total = float(sum(expected_subscribers(k, True, True, True, batched, m)
+                      for k in per_step if k not in ("reference", "loop_reference")))
+    total += sum(expected_subscribers(k, True, True, True, batched, m)
+                 for k in ("reference", "loop_reference")) / m  # one answer per M steps
+    total += expected_subscribers("plan_state", True, True, True, batched, m) / m
     if batched:
         total += 3.0 / batch_steps  # one RecordBatch per producer
         total += expected_subscribers("view_state", True, True, True, True) / view_every
@@ -130,11 +137,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--priorities", default="",
                         help="comma-separated SCHED_FIFO priorities to try on 'now' (e.g. 80)")
     parser.add_argument("--modes", default="realtime,lockstep")
+    parser.add_argument("--planner-every", default="",
+                        help="comma-separated run.planner_every values to try on 'now' (e.g. 4)")
     parser.add_argument("--json", help="write every row and the medians here")
     args = parser.parse_args(argv)
     cases = [c for c in args.cases.split(",") if c]
     variants: list[tuple[str, list[str], int]] = [
         ("before (batch_steps 0)", ["/**:graph.batch_steps=0"], 0), ("now", [], 0)]
+    for every in [int(m) for m in args.planner_every.split(",") if m]:
+        variants.append((f"now, planner every {every}", [f"/**:run.planner_every={every}"], 0))
     for prio in [int(p) for p in args.priorities.split(",") if p]:
         variants += [(f"now, FIFO {prio} all threads", ["/**:graph.rt_threads=all"], prio),
                      (f"now, FIFO {prio} loop thread", ["/**:graph.rt_threads=loop"], prio)]
@@ -166,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
     for key, rs in rows.items():
         s = summary(rs)
         batch = 0 if "batch_steps 0" in key[1] else 20
-        d = deliveries_per_step(key[0], key[2], batch)
+        every = int(key[1].rsplit(" ", 1)[1]) if "planner every" in key[1] else 1
+        d = deliveries_per_step(key[0], key[2], batch, planner_every=every)
         out[" | ".join(key)] = {"summary": s, "deliveries_per_step": d, "rows": rs}
         print(fmt(key, s, d))
     if args.json:
