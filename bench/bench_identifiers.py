@@ -3,7 +3,10 @@
 Run from /work/main:  PYTHONPATH=/work/main /tmp/probe/bin/python bench/bench_identifiers.py
 Prints, for p in {4, 9} and n_out in {1, 4}, the best-of-``--repeats`` µs per update of RLS,
 forgetting RLS and SW-RLS (window filled first, so every timed SW-RLS update does both
-Eq. 18a and Eq. 18b), and the SW-RLS / RLS ratio measured in the same run.
+Eq. 18a and Eq. 18b), and the SW-RLS / RLS ratio measured in the same run. Then, for the
+payload reading's shape (p = 7, 3 rows a step, ``update_rows``), the µs per step of the rank-k
+block update (``identification.block``) against the row-by-row recursion it replaces
+(``Identifier.update_rows``, the base class's loop of rank-one steps), same data.
 """
 
 from __future__ import annotations
@@ -57,6 +60,35 @@ def main(argv: list[str] | None = None) -> None:
                 us[kind] = time_updates(ident, psi, phi, args.repeats)
             cols = " ".join(f"{us[k]:14.1f}" for k in KINDS)
             print(f"{p:3d} {n_out:5d} {cols}  {us['sw_rls'] / us['rls']:6.2f}")
+    rows_per_step(rng, args.n // 3, args.repeats)
+
+
+def rows_per_step(rng: np.random.Generator, steps: int, repeats: int) -> None:
+    """µs per step of 3 rows (p = 7): block ``update_rows`` vs the sequential rank-one loop."""
+    p, r = 7, 3
+    psi = rng.standard_normal((steps, r, p))
+    psi[:, :, 4:] = np.eye(r)  # the payload regression's [-Y | I_3]
+    phi = psi @ rng.standard_normal(p) + 1e-3 * rng.standard_normal((steps, r))
+    e1, e2 = np.zeros(r), np.zeros(r)
+    print(f"\nupdate_rows, p = {p}, {r} rows per step (µs per step)")
+    print(f"{'kind':>8} {'block':>8} {'sequential':>11} {'ratio':>6}")
+    for kind, params in (("rls", {}), ("sw_rls", {"window": 600})):
+        us = {}
+        for name, fn in (("block", None), ("sequential", Identifier.update_rows)):
+            best = float("inf")
+            for _ in range(repeats):
+                ident = make_identifier(kind, p, 1, delta=1e6, **params)
+                for i in range(201):  # fill the window: every timed SW-RLS step also removes
+                    ident.update_rows(psi[i], phi[i], e1, e2)
+                step = ident.update_rows if fn is None else (
+                    lambda a, b, c, d, _id=ident: Identifier.update_rows(_id, a, b, c, d))
+                t0 = time.perf_counter()
+                for i in range(steps):
+                    step(psi[i], phi[i], e1, e2)
+                best = min(best, (time.perf_counter() - t0) / steps * 1e6)
+            us[name] = best
+        print(f"{kind:>8} {us['block']:8.1f} {us['sequential']:11.1f} "
+              f"{us['sequential'] / us['block']:6.2f}")
 
 
 if __name__ == "__main__":

@@ -309,3 +309,43 @@ def test_sw_rls_periodic_refresh_matches_recursion_and_counts_refreshes() -> Non
     assert refreshed.n_recomputes == 100 // 7 and plain.n_recomputes == 0
     np.testing.assert_allclose(refreshed.estimate, plain.estimate, rtol=0, atol=1e-10)
     np.testing.assert_allclose(refreshed.pn, plain.pn, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kind", "window", "spike_at"),
+    [("rls", None, None), ("sw_rls", 10, None), ("sw_rls", 11, None), ("sw_rls", 10, 40)],
+)
+def test_block_update_rows_equals_the_sequential_rank_one_steps(
+    kind: str, window: int | None, spike_at: int | None
+) -> None:
+    """``update_rows``'s rank-k block (identification.block) against the base class's row by
+    row recursion: estimate, PN, every row's eps1/eps2 and the ring buffer, over the window
+    filling (u = 11: mid-block), wrapping around and a spike that trips the downdate guard."""
+    rng = np.random.default_rng(7)
+    p, r = 7, 3
+    make = (lambda: RLS(p, 1, delta=1e3)) if window is None else (
+        lambda: SlidingWindowRLS(p, 1, window=window, delta=1e3))
+    block, seq = make(), make()
+    theta = rng.standard_normal(p)
+    for step in range(60):
+        psi = rng.standard_normal((r, p))
+        psi[:, 4:] = np.eye(r)  # the payload reading's [-Y | I_3] shape
+        if step == spike_at:
+            psi[0, :4] *= 1e4
+        phi = psi @ theta + 1e-3 * rng.standard_normal(r)
+        e_b, e_s = np.zeros((2, r)), np.zeros((2, r))
+        block.update_rows(psi, phi, e_b[0], e_b[1])
+        Identifier.update_rows(seq, psi, phi, e_s[0], e_s[1])
+        np.testing.assert_allclose(e_b, e_s, rtol=1e-8, atol=1e-11)
+        np.testing.assert_allclose(block.estimate, seq.estimate, rtol=1e-8, atol=1e-11)
+        scale = np.abs(seq.pn).max()
+        np.testing.assert_allclose(block.pn, seq.pn, rtol=0, atol=1e-10 * scale)
+        assert np.array_equal(block.pn, block.pn.T)
+        np.testing.assert_allclose(block.eps1, seq.eps1, rtol=1e-8, atol=1e-11)
+        np.testing.assert_allclose(block.eps2, seq.eps2, rtol=1e-8, atol=1e-11)
+        assert block.n_samples == seq.n_samples
+    if window is not None:
+        sb, ss = block.state(), seq.state()
+        for key in ("buf_psi", "buf_phi", "head", "n_window", "removed", "n_recomputes"):
+            np.testing.assert_array_equal(sb[key], ss[key])
+        assert (block.n_recomputes > 0) == (spike_at is not None)

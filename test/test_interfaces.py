@@ -28,7 +28,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from spacebot_ros import msg_schemas
 
-MSG_NAMES = ("IdentifierState", "ControllerTerms", "PsoState", "Momentum", "PayloadEstimate")
+MSG_NAMES = ("IdentifierState", "ControllerTerms", "PsoState", "Momentum", "PayloadEstimate",
+             "RecordBatch")
 # The interface contract other modules code against (field names, in declaration order).
 FIELDS = {
     "IdentifierState": [
@@ -58,6 +59,7 @@ FIELDS = {
     "PsoState": ["header", "best_fitness", "fitness_in_use", "adopted_count", "iteration"],
     "Momentum": ["header", "p_x", "p_y", "l_com", "l_origin", "com_x", "com_y", "t"],
     "PayloadEstimate": ["header", "mass", "first_moment", "inertia", "valid", "trace_pn"],
+    "RecordBatch": ["producer", "sequence", "topics", "keys", "stamps_ns", "ends", "data"],
 }
 U64_MAX = 2**64 - 1
 
@@ -320,3 +322,50 @@ def test_msg_definitions_fall_back_to_the_source_tree(monkeypatch: pytest.Monkey
     defs = msg_schemas.msg_definitions()
     assert len(defs) == len(MSG_NAMES)
     assert "float64 l_origin" in defs["spacebot_msgs/msg/Momentum"]
+
+
+def test_a_record_batch_gives_back_every_part_byte_for_byte(msgs: ModuleType):
+    """nodes/batch.py: parts in, the same parts (topic, stamp, bytes) out, through rclpy's
+    serialization, as the recorder takes them."""
+    import array
+
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from spacebot_ros.nodes.batch import unbatch
+
+    parts = [("/a", 5, b"\x00\x01\x00\x00abc"), ("/b", 5, b""), ("/a", 6, bytes(range(256)))]
+    msg = msgs.RecordBatch(producer="plant", sequence=3, topics=["/a", "/b"])
+    msg.keys = array.array("B", [0, 1, 0])
+    msg.stamps_ns = array.array("q", [t for _, t, _ in parts])
+    msg.ends = array.array("I", [7, 7, 263])
+    msg.data = array.array("B", b"".join(p for _, _, p in parts))
+    back = deserialize_message(serialize_message(msg), msgs.RecordBatch)
+    assert list(unbatch(back)) == parts and back.sequence == 3
+
+
+def test_recorder_only_messages_encode_to_what_rosbags_reads_back(typestore: Any):
+    """bag.encode's ControllerTerms, IdentifierState, PsoState, PayloadEstimate: exact CDR
+    (rclpy's serialize_message pads past the end, which rosbags refuses)."""
+    import numpy as np
+
+    from spacebot_ros.bag import encode
+
+    terms = typestore.deserialize_cdr(encode.controller_terms(
+        7_000_000, {"e": [1.0, -2.0], "tau_a": [0.5, 0.25]}, np.array([3.0, 4.0]),
+        np.array([True, False]), 9), "spacebot_msgs/msg/ControllerTerms")
+    assert terms.e.tolist() == [1.0, -2.0] and terms.r.size == 0
+    assert terms.tau_cmd.tolist() == [3.0, 4.0] and terms.saturated.tolist() == [True, False]
+    assert (terms.header.stamp.nanosec, terms.saturation_count) == (7_000_000, 9)
+    ident = typestore.deserialize_cdr(encode.identifier_state(
+        1, {"kind": "sw_rls", "reading": "payload", "theta_hat": [[1.0, 2.0], [3.0, 4.0]],
+            "eps1": [0.5], "trace_pn": 2.0, "n_samples": 12}),
+        "spacebot_msgs/msg/IdentifierState")
+    assert (ident.kind, ident.rows, ident.cols, ident.n_samples) == ("sw_rls", 2, 2, 12)
+    assert ident.theta_hat.tolist() == [1.0, 2.0, 3.0, 4.0] and ident.eps2.size == 0
+    pso = typestore.deserialize_cdr(encode.pso_state(
+        2, {"best_fitness": [0.1], "adopted_count": [U64_MAX], "iteration": 4}),
+        "spacebot_msgs/msg/PsoState")
+    assert pso.adopted_count.tolist() == [U64_MAX] and pso.iteration == 4
+    est = typestore.deserialize_cdr(encode.payload_estimate(3, None),
+                                    "spacebot_msgs/msg/PayloadEstimate")
+    assert not est.valid and est.mass == 0.0

@@ -47,9 +47,13 @@ def robot(default_params) -> RobotParams:  # noqa: ANN001
     return RobotParams.from_params(default_params.shared)
 
 
-def test_in_place_payload_equals_full_rebuild(robot: RobotParams) -> None:
+@pytest.mark.parametrize("mirrored", [True, False])
+def test_in_place_payload_equals_full_rebuild(robot: RobotParams, mirrored: bool) -> None:
+    """``mirrored``: the Python binding's crba fills the lower triangle of M too (probed at
+    construction); False forces the path that rebuilds it from the upper triangle."""
     rng = np.random.default_rng(7)
     dyn = JointSpaceDynamics(robot)
+    dyn._mirrored = dyn._mirrored and mirrored
     payloads = [PayloadParams(20.0, 5.0, 0.5), PayloadParams(3.0, 0.2, 0.1, 0.3),
                 PayloadParams(55.0, 12.0, -0.2, -0.1), None, PayloadParams(20.0, 5.0, 0.5)]
     worst_m = worst_c = 0.0

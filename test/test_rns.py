@@ -48,6 +48,31 @@ def test_momentum_map_with_payload_equals_pinocchio_model_built_with_it(robot):
         assert rows.mass == pytest.approx(truth.total_mass, rel=1e-14)
 
 
+def test_fast_paths_equal_the_momentum_rows(robot):
+    """``a_pair`` (the planner's a with and without the payload) and ``payload_rows`` (the
+    payload regression) against ``rows_both`` and ``payload_regressor``, to round-off; pi are
+    physical and unphysical estimates (negative mass, tiny inertia)."""
+    mmap = MomentumMap(robot)
+    rng = np.random.default_rng(3)
+    for q, v in _states(20, seed=2):
+        pi = rng.normal(0.0, 10.0, 4)
+        nominal, rows = mmap.rows_both(q, PayloadInertia.from_vector(pi))
+        a_nom, a_id, h_omega = mmap.a_pair(q, pi)
+        scale = np.abs(rows.angular_cm).max()
+        assert h_omega == pytest.approx(rows.h_omega, rel=0, abs=1e-12 * scale)
+        if h_omega > 0.0:
+            np.testing.assert_allclose(a_id, rows.a, rtol=1e-10, atol=1e-12)
+        np.testing.assert_array_equal(a_nom, nominal.a)
+        np.testing.assert_array_equal(mmap.a_nominal(q), nominal.a)
+        psi, phi = mmap.payload_rows(q, v)
+        y, p_nom, l_nom = mmap.payload_regressor(q, v)
+        np.testing.assert_array_equal(psi[:, :4], -y)
+        np.testing.assert_array_equal(psi[:, 4:], np.eye(3))
+        np.testing.assert_array_equal(phi, np.r_[p_nom, l_nom])
+    with pytest.raises(ValueError, match="total mass"):
+        mmap.a_pair(q, np.array([-1e6, 0.0, 0.0, 1.0]))
+
+
 def test_payload_inertia_round_trips_the_plant_description(robot):
     pi = PayloadInertia.from_payload_params(robot, PAYLOAD)
     back = pi.to_payload_params(robot)

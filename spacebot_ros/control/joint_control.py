@@ -275,10 +275,12 @@ class JointController:
         u_a = self._zeros if hb is None else np.negative(hb)
         if u_r is None:
             u_r = self._zeros
-        M = np.asarray(M_ii, float)
-        tau_pd, tau_a, tau_r = M * u_pd, M * u_a, M * u_r
-        tau_cmd = tau_pd + tau_a
-        tau_cmd += tau_r
+        # the three parts times M in one product, summed in the order (pd + a) + r: reducing
+        # axis 0 adds the rows one after the other (fewer small-array calls, same numbers)
+        parts = np.array((u_pd, u_a, u_r))
+        parts *= M_ii
+        tau_pd, tau_a, tau_r = parts
+        tau_cmd = np.add.reduce(parts, axis=0)
         tau = np.maximum(tau_cmd, self._neg_limit)
         np.minimum(tau, self.limit, out=tau)
         sat = tau != tau_cmd

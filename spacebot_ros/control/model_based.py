@@ -34,6 +34,7 @@ input); no model is rebuilt per step. ``test_model_based`` checks M*, c* against
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -59,7 +60,7 @@ def payload_dynamic_parameters(pi: np.ndarray) -> np.ndarray:
     the CoM, shifted to the joint) so a physical estimate gives the very same body as
     ``build_pinocchio_model``; they never act in planar motion.
     """
-    m, hx, hy, J = (float(x) for x in pi)
+    m, hx, hy, J = np.asarray(pi, float).tolist()
     if m > 0.0:
         i_cm = J - (hx * hx + hy * hy) / m
         ixx, iyy, ixy = i_cm + hy * hy / m, i_cm + hx * hx / m, -hx * hy / m
@@ -67,6 +68,20 @@ def payload_dynamic_parameters(pi: np.ndarray) -> np.ndarray:
         ixx, iyy, ixy = J, J, 0.0
     # Pinocchio's order: m, m c (3), then Ixx, Ixy, Iyy, Ixz, Iyz, Izz about the frame origin
     return np.array([m, hx, hy, 0.0, ixx, ixy, iyy, 0.0, 0.0, J])
+
+
+def _sym3_inverse(m: np.ndarray) -> np.ndarray:
+    """Inverse of a symmetric positive definite 3 x 3 block from its upper triangle, by cofactors.
+
+    The base block M_bb of the Schur complement (the base's inertia: well conditioned, its
+    determinant ~ m^2 I > 0). Python floats: ``np.linalg.solve`` on a 3 x 3 costs ~4 µs, almost
+    all wrapper; this ~2 µs.
+    """
+    (m00, m01, m02), (_, m11, m12), (_, _, m22) = m.tolist()
+    c00, c01, c02 = m11 * m22 - m12 * m12, m02 * m12 - m01 * m22, m01 * m12 - m02 * m11
+    c11, c12, c22 = m00 * m22 - m02 * m02, m01 * m02 - m00 * m12, m00 * m11 - m01 * m01
+    inv_det = 1.0 / (m00 * c00 + m01 * c01 + m02 * c02)
+    return np.array(((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))) * inv_det
 
 
 class JointSpaceDynamics:
@@ -82,10 +97,18 @@ class JointSpaceDynamics:
         self.link = self.model.njoints - 1  # the last joint carries link n (and the payload)
         self.nominal_link = pin.Inertia(self.model.inertias[self.link])
         self.pi = np.zeros(4)
+        self._pi_key: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+        # Pinocchio's crba fills the upper triangle of M; its Python binding (this version)
+        # also mirrors it into the lower one. Probe once: symmetrize only where it does not.
+        q = np.linspace(0.1, 0.7, self.model.nq)
+        m = pin.crba(self.model, self.data, q)
+        self._mirrored = bool(np.array_equal(m, m.T) and m[-1, 0] != 0.0)
+        self._upper = np.triu(np.ones((self.model.nv - N_BASE,) * 2, dtype=bool))
 
     def set_payload(self, pi: np.ndarray | None) -> None:
         """Payload (m, h_x, h_y, J) about joint n; None or zeros = the nominal robot."""
         self.pi = np.zeros(4) if pi is None else np.asarray(pi, float).copy()
+        self._pi_key = tuple(self.pi.tolist())
         if self.pi[0] == 0.0:  # no mass, no CoM: only a rotational inertia can be added
             j = float(self.pi[3])
             extra = pin.Inertia(0.0, np.zeros(3), np.diag([j, j, j]))
@@ -94,23 +117,26 @@ class JointSpaceDynamics:
         self.model.inertias[self.link] = self.nominal_link + extra
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(M*, c*) at (q, v): Schur complement of the joint block (module docstring)."""
+        """(M*, c*) at (q, v): Schur complement of the joint block (module docstring).
+
+        With x = M_bb^-1 M_bt: M* = M_tt - M_bt^T x and c* = c_t - x^T c_b (M_bb symmetric), the
+        3 x 3 inverse by cofactors (``_sym3_inverse``): ~6 small calls instead of ~15.
+        """
         m = pin.crba(self.model, self.data, q)
-        m_bb = np.triu(m[:N_BASE, :N_BASE])
-        m_bb += np.triu(m_bb, 1).T
-        m_bt = m[:N_BASE, N_BASE:]
         c = pin.nonLinearEffects(self.model, self.data, q, v)
-        x = np.linalg.solve(m_bb, np.column_stack((m_bt, c[:N_BASE])))
-        m_tt = np.triu(m[N_BASE:, N_BASE:])
-        m_tt += np.triu(m_tt, 1).T
-        m_star = m_tt - m_bt.T @ x[:, :-1]
-        c_star = c[N_BASE:] - m_bt.T @ x[:, -1]
+        m_bt = m[:N_BASE, N_BASE:]
+        x = _sym3_inverse(m[:N_BASE, :N_BASE]) @ m_bt
+        m_tt = m[N_BASE:, N_BASE:]
+        if not self._mirrored:
+            m_tt = np.where(self._upper, m_tt, m_tt.T)
+        m_star = m_tt - m_bt.T @ x
+        c_star = c[N_BASE:] - x.T @ c[:N_BASE]
         return m_star, c_star
 
 
 def direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, float]:
     """Scale tau uniformly so every |tau_i| <= limit_i; return (tau, scale in (0, 1])."""
-    ratio = np.max(np.abs(tau) / limit)
+    ratio = np.maximum.reduce(np.abs(tau) / limit)  # np.max without its wrapper; NaN stays NaN
     if not ratio > 1.0:  # also NaN: passed through, the plant refuses it
         return tau, 1.0
     s = 1.0 / ratio
@@ -160,12 +186,13 @@ class ModelBasedController(LawWrapper):
         """
         if est is None or not est["valid"]:
             return
-        pi = np.r_[est["mass"], np.ravel(est["first_moment"])[:2], est["inertia"]]
-        if not np.all(np.isfinite(pi)):
+        hx, hy = np.ravel(est["first_moment"])[:2].tolist()
+        key = (float(est["mass"]), hx, hy, float(est["inertia"]))  # floats: no small arrays
+        if not all(map(math.isfinite, key)):
             return
-        if self.estimate_used and np.array_equal(pi, self.dyn.pi):
+        if self.estimate_used and key == self.dyn._pi_key:
             return
-        self.dyn.set_payload(pi)
+        self.dyn.set_payload(np.array(key))
         self.estimate_used = True
         self.estimate_updates += 1
 
@@ -179,22 +206,25 @@ class ModelBasedController(LawWrapper):
         self, ev_u: np.ndarray, m_star: np.ndarray, c_star: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, bool]:
         """(applied tau, per-joint over-limit flags of the command, saturated?)."""
-        tau_cmd = m_star @ ev_u + c_star
+        tau_cmd = m_star @ ev_u
+        tau_cmd += c_star
         tau, s = direction_saturate(tau_cmd, self.limit)
         return tau, np.abs(tau_cmd) > self.limit, s < 1.0
 
     def _output(self, ev: LawEval, tau: np.ndarray, sat: np.ndarray, m_star, c_star):  # noqa: ANN001, ANN202
         beta = self.law.beta
         norm = np.sqrt(np.einsum("nl,nl->n", beta, beta)) if beta.size else np.zeros(self.n)
+        # the three parts M*_hat u in one product (rows: PD, adaptive, robust)
+        tau_pd, tau_a, tau_r = np.array((ev.tau_pd, ev.tau_a, ev.tau_r)) @ m_star.T
         return ControlOutput(
             tau,
             sat,
             {
                 "e": ev.e,
                 "r": ev.r,
-                "tau_pd": m_star @ ev.tau_pd,
-                "tau_a": m_star @ ev.tau_a,
-                "tau_r": m_star @ ev.tau_r,
+                "tau_pd": tau_pd,
+                "tau_a": tau_a,
+                "tau_r": tau_r,
                 "tau_model": c_star,
                 "beta_norm": norm,
             },

@@ -121,8 +121,9 @@ def _cross_rows(r: np.ndarray, rows: np.ndarray) -> np.ndarray:
 class MomentumMap:
     """Momentum rows of "nominal robot + optional payload pi" at a configuration q (Eq. 10).
 
-    One Pinocchio pass (centroidal map and last-joint Jacobian of the nominal model) per call;
-    the payload enters in closed form, linear in pi. Owns its own ``pin.Data`` workspace.
+    One Pinocchio pass (centroidal map and last-joint Jacobian of the nominal model) per
+    configuration, kept for the next call at the same q; the payload enters in closed form,
+    linear in pi. Owns its own ``pin.Data`` workspace.
     """
 
     def __init__(self, robot: RobotParams) -> None:
@@ -134,31 +135,38 @@ class MomentumMap:
         self.n = robot.n_joints
         self.nominal_mass = self.nominal.total_mass
         self._jid = self.model.getJointId(f"j{self.n}")
-        self._sel = [0, 1, 5]
         self._cache_q: bytes | None = None
-        self._cache: tuple[np.ndarray, ...] = ()
+        self._floats: tuple[float, ...] = ()  # com_nom (2), joint-n position (2), R (4)
+        self._basis = np.empty((6, self.nv))
+        self._a_nom = np.empty(self.n)
 
-    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Nominal rows [Px, Py, L_cm], nominal CoM, joint-n position, rotation, Jacobian.
+    def _kinematics(self, q: np.ndarray) -> None:
+        """One Pinocchio pass at q into ``_basis``, ``_floats``, ``_a_nom`` (kept for that q).
 
-        The last configuration's result is kept (read-only use): a planner step asks for the
-        regressor and the rows at the same q.
+        ``_basis`` holds six rows: the nominal [Px, Py, L_cm] (centroidal map) and [v_n (2),
+        omega_n] (the world-aligned velocity of joint n's origin, link n's rate); every momentum
+        of "nominal + payload pi" is a combination of them (``payload_rows``, ``a_pair``,
+        ``rows_both``). ``_floats``: the nominal CoM, joint n's position and rotation R (row
+        major) as Python floats; ``_a_nom``: the nominal a. The last configuration's result is
+        kept (read-only use): a planner step asks for the regressor and the rows at the same q.
         """
         key = q.tobytes()
         if key == self._cache_q:
-            return self._cache
-        ag = pin.computeCentroidalMap(self.model, self.data, q)[self._sel, :]
-        com = self.data.com[0][:2].copy()
+            return
+        basis = self._basis
+        ag = pin.computeCentroidalMap(self.model, self.data, q)
+        basis[:2] = ag[:2]
+        basis[2] = ag[5]
         omi = self.data.oMi[self._jid]
-        pos = omi.translation[:2].copy()
-        rot = omi.rotation[:2, :2].copy()
+        (r11, r12, _), (r21, r22, _), _ = omi.rotation.tolist()
+        self._floats = (*self.data.com[0][:2].tolist(), *omi.translation[:2].tolist(),
+                        r11, r12, r21, r22)
         jac = pin.computeJointJacobian(self.model, self.data, q, self._jid)  # LOCAL frame
         # LOCAL -> world-aligned linear velocity of joint n's origin: R @ J_local[0:3].
-        jw = np.empty((3, self.nv))
-        jw[:2] = rot @ jac[:2]
-        jw[2] = jac[5]
-        self._cache_q, self._cache = key, (ag, com, pos, rot, jw)
-        return self._cache
+        np.matmul(np.array(((r11, r12), (r21, r22))), jac[:2], out=basis[3:5])
+        basis[5] = jac[5]
+        np.divide(basis[2, N_BASE:], basis[2, 2], out=self._a_nom)
+        self._cache_q = key
 
     def rows(self, q: np.ndarray, payload: PayloadInertia | None = None) -> MomentumRows:
         """The momentum map at q for the nominal robot, plus ``payload`` if given."""
@@ -168,8 +176,11 @@ class MomentumMap:
         self, q: np.ndarray, payload: PayloadInertia | None
     ) -> tuple[MomentumRows, MomentumRows]:
         """(nominal rows, rows with ``payload``) at q from one kinematics pass."""
-        q = np.asarray(q, float)
-        ag, com_nom, pos, rot, jw = self._kinematics(q)
+        self._kinematics(np.asarray(q, float))
+        ag, jw = self._basis[:3], self._basis[3:]
+        cx, cy, px, py, r11, r12, r21, r22 = self._floats
+        com_nom, pos = np.array((cx, cy)), np.array((px, py))
+        rot = np.array(((r11, r12), (r21, r22)))
         lin = ag[:2].copy()
         l_cm_nom = ag[2].copy()
         l_origin = l_cm_nom + _cross_rows(com_nom, lin)
@@ -191,6 +202,28 @@ class MomentumMap:
         l_cm = l_origin - _cross_rows(com, lin)
         return nominal, MomentumRows(lin, l_origin, l_cm, com, mass)
 
+    def _regressor_floats(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple[float, ...], ...]:
+        """(Y row-major (12), (P_nominal x, y, L_nominal_origin)) at (q, v), Python floats.
+
+        One product of the cached rows with v gives every velocity it needs; Python floats from
+        there (the same IEEE double operations as numpy scalars, without a small array per term).
+        """
+        self._kinematics(np.asarray(q, float))
+        pxn, pyn, lcm, vx, vy, om = (self._basis @ np.asarray(v, float)).tolist()
+        cx, cy, px, py, r11, r12, r21, r22 = self._floats  # R's columns (r11, r21), (r12, r22)
+        l_nom = lcm + (cx * pyn - cy * pxn)
+        # P = m v_n + omega (-(Rh)_y, (Rh)_x) and Rh = h_x e1 + h_y e2.
+        y10, y11 = om * -r21, om * r11
+        y20, y21 = om * -r22, om * r12
+        # L_origin = p_n x P + (Rh) x v_n + J omega  (a x b = a_x b_y - a_y b_x).
+        y = (vx, y10, y20, 0.0,
+             vy, y11, y21, 0.0,
+             px * vy - py * vx,
+             (px * y11 - py * y10) + (r11 * vy - r21 * vx),
+             (px * y21 - py * y20) + (r12 * vy - r22 * vx),
+             om)
+        return y, (pxn, pyn, l_nom)
+
     def payload_regressor(
         self, q: np.ndarray, v: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -199,30 +232,52 @@ class MomentumMap:
         Returns ``(Y, P_nominal (2,), L_nominal_origin)`` at (q, v); the payload momentum is
         linear in pi = (m, h_x, h_y, J) (module docstring).
         """
-        q = np.asarray(q, float)
-        v = np.asarray(v, float)
-        ag, com_nom, pos, rot, jw = self._kinematics(q)
-        p_nom = ag[:2] @ v
-        l_nom = float(ag[2] @ v) + float(com_nom[0] * p_nom[1] - com_nom[1] * p_nom[0])
-        vx, vy = (jw[:2] @ v).tolist()  # velocity of joint n's origin
-        om = float(jw[2] @ v)  # angular velocity of link n
-        # Python floats from here: the same IEEE double operations as the numpy scalars they
-        # replace (bit-identical), without a small array per term.
-        (r11, r12), (r21, r22) = rot.tolist()  # columns e1 = (r11, r21), e2 = (r12, r22)
-        px, py = pos.tolist()
-        # P = m v_n + omega (-(Rh)_y, (Rh)_x) and Rh = h_x e1 + h_y e2.
-        y10, y11 = om * -r21, om * r11
-        y20, y21 = om * -r22, om * r12
-        # L_origin = p_n x P + (Rh) x v_n + J omega  (a x b = a_x b_y - a_y b_x).
-        y = np.array((
-            (vx, y10, y20, 0.0),
-            (vy, y11, y21, 0.0),
-            (px * vy - py * vx,
-             (px * y11 - py * y10) + (r11 * vy - r21 * vx),
-             (px * y21 - py * y20) + (r12 * vy - r22 * vx),
-             om),
+        y, (pxn, pyn, l_nom) = self._regressor_floats(q, v)
+        return np.array(y).reshape(3, 4), np.array((pxn, pyn)), l_nom
+
+    def payload_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The regression [P_nom; L_nom] = [-Y | I_3] [pi; P0; L0] at (q, v) in one go:
+        rows psi (3 x 7) and observations phi = (P_nom x, y, L_nom origin) (``payload_id``)."""
+        y, phi = self._regressor_floats(q, v)
+        psi = np.array((
+            (-y[0], -y[1], -y[2], -y[3], 1.0, 0.0, 0.0),
+            (-y[4], -y[5], -y[6], -y[7], 0.0, 1.0, 0.0),
+            (-y[8], -y[9], -y[10], -y[11], 0.0, 0.0, 1.0),
         ))
-        return y, p_nom, l_nom
+        return psi, np.array(phi)
+
+    def a_pair(self, q: np.ndarray, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """(nominal a, a of "nominal + payload pi", that model's H_omega) at q: ``rows_both``'s
+        ``.a`` and ``.h_omega``, without the rows the planner does not use.
+
+        L_cm of the model with the payload is a fixed combination of the six cached rows
+        (``_kinematics``): expanding ``rows_both``, with c the new CoM, r = R h,
+        L_cm = L_cm,nom + (c_y - c_nom,y) P_x,nom + (c_nom,x - c_x) P_y,nom
+        + (m (c_y - p_y) - r_y) v_n,x + (m (p_x - c_x) + r_x) v_n,y
+        + ((p_x - c_x) r_x + (p_y - c_y) r_y + J) omega_n. One product of that coefficient
+        row with the basis replaces ~20 small-array operations. ValueError if the total mass
+        is not positive (as ``rows_both``).
+        """
+        self._kinematics(np.asarray(q, float))
+        m, hx, hy, inertia = np.asarray(pi, float).tolist()
+        mass = self.nominal_mass + m
+        if not mass > 0.0:
+            raise ValueError(f"total mass must be positive, got {mass!r} (payload mass {m!r})")
+        cnx, cny, px, py, r11, r12, r21, r22 = self._floats
+        rx, ry = r11 * hx + r12 * hy, r21 * hx + r22 * hy
+        mn = self.nominal_mass
+        cx, cy = (mn * cnx + m * px + rx) / mass, (mn * cny + m * py + ry) / mass
+        coef = np.array((cy - cny, cnx - cx, 1.0, m * (cy - py) - ry, m * (px - cx) + rx,
+                         (px - cx) * rx + (py - cy) * ry + inertia))
+        l_cm = coef @ self._basis
+        h_omega = float(l_cm[2])
+        a = l_cm[N_BASE:] / h_omega if h_omega > 0.0 else np.full(self.n, np.nan)
+        return self._a_nom.copy(), a, h_omega
+
+    def a_nominal(self, q: np.ndarray) -> np.ndarray:
+        """The nominal model's a at q (``rows(q).a``)."""
+        self._kinematics(np.asarray(q, float))
+        return self._a_nom.copy()
 
 
 def damped_pinv_row(h: np.ndarray, threshold: float, max_damping: float) -> np.ndarray:

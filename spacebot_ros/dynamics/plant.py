@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from spacebot_ros.dynamics.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
 
@@ -277,10 +278,17 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
         substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Classic RK4 of (q, v)' = (v, ABA(q, v, tau)) over dt in ``substeps`` equal substeps.
 
-    q is a plain vector (prismatic and revolute-z joints), so the update is additive.
+    q is a plain vector (prismatic and revolute-z joints), so the update is additive. ABA is
+    called on Pinocchio directly (``RobotModel.forward_dynamics`` without its ``np.asarray``
+    wrapping: q, v, tau are float arrays here), the same numbers ~2 µs cheaper per step.
     """
     h = dt / substeps
-    fd = model.forward_dynamics
+    pm, pd = model.model, model.data
+    tau = np.asarray(tau, float)
+
+    def fd(q_: np.ndarray, v_: np.ndarray, tau_: np.ndarray) -> np.ndarray:
+        return pin.aba(pm, pd, q_, v_, tau_).copy()
+
     for _ in range(substeps):
         a1 = fd(q, v, tau)
         q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1

@@ -63,9 +63,6 @@ class PayloadIdentifier:
         self.eps1 = np.zeros(ROWS_PER_STEP)
         self.eps2 = np.zeros(ROWS_PER_STEP)
         self.n_steps = 0
-        self._psi = np.zeros((ROWS_PER_STEP, N_PARAMS))
-        self._psi[0, 4] = self._psi[1, 5] = self._psi[2, 6] = 1.0
-        self._phi = np.zeros(ROWS_PER_STEP)
 
     def _build(self, p_nom: np.ndarray, l_nom: float) -> Identifier:
         theta0 = np.r_[0.0, 0.0, 0.0, 0.0, p_nom, l_nom]
@@ -81,20 +78,29 @@ class PayloadIdentifier:
 
     def update(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Absorb one measured (q, v); return the estimate (m, h_x, h_y, J, P0x, P0y, L0)."""
-        y, p_nom, l_nom = self.mmap.payload_regressor(q, v)
+        self.absorb(*self.mmap.payload_rows(q, v))
+        return self.estimate
+
+    def absorb(self, psi: np.ndarray, phi: np.ndarray) -> None:
+        """Absorb one step's rows psi (3 x 7), phi (3,) of (*) (``MomentumMap.payload_rows``).
+
+        Lets a planner with two identifiers on the same data (the planner's and S5's estimate)
+        build the rows once per step. The rows are read, never kept or changed.
+        """
         if self.ident is None:
-            self.ident = self._build(p_nom, l_nom)
-        psi, phi = self._psi, self._phi  # the same rows as ``regression``, in place
-        np.negative(y, out=psi[:, :4])
-        phi[0], phi[1], phi[2] = p_nom[0], p_nom[1], l_nom
+            self.ident = self._build(phi[:2], float(phi[2]))
         self.ident.update_rows(psi, phi, self.eps1, self.eps2)
         self.n_steps += 1
-        return self.estimate
 
     @property
     def estimate(self) -> np.ndarray:
         """(m, h_x, h_y, J, P0x, P0y, L0); zeros before the first update."""
         return np.zeros(N_PARAMS) if self.ident is None else self.ident.estimate[:, 0]
+
+    @property
+    def pi(self) -> np.ndarray:
+        """(m, h_x, h_y, J) (a copy): the estimate's payload part, as ``payload`` holds it."""
+        return np.zeros(4) if self.ident is None else self.ident.estimate[:4, 0]
 
     @property
     def payload(self) -> PayloadInertia:

@@ -22,6 +22,7 @@ Only the nominal model is known here: the true payload never reaches this class.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -66,7 +67,7 @@ def ramp_correction(qd_d: np.ndarray, theta_dot: np.ndarray, s: float) -> np.nda
 
 def physical(pi: np.ndarray) -> bool:
     """m > 0 and the inertia about the payload's own CoM, J - |h|^2 / m, > 0."""
-    m, hx, hy, J = (float(x) for x in pi)
+    m, hx, hy, J = np.asarray(pi, float).tolist()
     return m > 0.0 and J - (hx * hx + hy * hy) / m > 0.0
 
 
@@ -115,6 +116,7 @@ class ArnsPlanner:
             opts = {**self.opts, "delta": float(params["payload.delta"]),
                     "window": int(params["estimate.window"])}
             self.estimate_id = PayloadIdentifier(self.mmap, self.estimate_kind, **opts)
+        self._idents = [p for p in (self.payload_id, self.estimate_id) if p is not None]
         self.a_hat = np.zeros(self.n)
         self._last_omega0, self._last_theta_dot = 0.0, np.zeros(self.n)
         self.steps = 0
@@ -136,7 +138,7 @@ class ArnsPlanner:
         self._last_omega0, self._last_theta_dot = meas.omega0, meas.theta_dot
         pinv = self.pinv
         if identified:  # trust bound: an identified row much smaller than the nominal one
-            pinv = pinv.with_floor(self.nominal_ratio * float(np.linalg.norm(a_nom)))
+            pinv = pinv.with_floor(self.nominal_ratio * math.sqrt(float(a_nom @ a_nom)))
         qd_d = feedback_rates(
             self.a_hat, meas.theta_dot, meas.omega0, self.xi_dot, self.k_omega, pinv
         )
@@ -157,17 +159,18 @@ class ArnsPlanner:
         if self.reading == "payload":
             assert self.payload_id is not None
             v = measured_v(meas)
-            idents = [self.payload_id] + ([self.estimate_id] if self.estimate_id else [])
+            idents = self._idents
+            rows = self.mmap.payload_rows(q, v)  # the same rows for both identifiers
             for ident in idents:
-                ident.update(q, v)
+                ident.absorb(*rows)
             self._since_reset += 1
             # change detection on the a priori linear-momentum residual, low-passed over ~5
             # steps (white sensor noise averages out, a capture's residual persists). Not the L
             # row: L about the origin carries |r| x the velocity noise, and the base drifts
             # metres from the origin over a run
-            self._residual += RESIDUAL_ALPHA * (idents[-1].eps1[:2] - self._residual)
-            if self.reset_residual > 0.0 and np.max(np.abs(self._residual)) > \
-                    self.reset_residual:
+            res = self._residual
+            res += RESIDUAL_ALPHA * (idents[-1].eps1[:2] - res)
+            if self.reset_residual > 0.0 and max(abs(res[0]), abs(res[1])) > self.reset_residual:
                 # the momentum no longer fits (a capture): forget the old rows, restart here
                 self.resets += 1
                 self._since_reset = 1
@@ -178,23 +181,23 @@ class ArnsPlanner:
                     self.integrator.qd_prev = None
                 for ident in idents:
                     ident.ident = None
-                    ident.update(q, v)
+                    ident.absorb(*rows)
             est = idents[-1]
             # valid once it rests on min_steps of data (not identifier.warmup: the controller
             # should leave the nominal model as soon as the estimate is physical)
             self._estimate_valid = (self._since_reset >= max(self.estimate_min_steps, 1)
-                                    and physical(est.estimate[:4]))
+                                    and physical(est.pi))
             if not use_id:
-                return (a := self.mmap.rows(q).a), a, False
-            try:
-                nominal, rows = self.mmap.rows_both(q, self.payload_id.payload)
+                return (a := self.mmap.a_nominal(q)), a, False
+            try:  # a of the model rebuilt from the estimate (MomentumMap.a_pair: rows_both's a)
+                a_nom, a_id, h_omega = self.mmap.a_pair(q, self.payload_id.pi)
             except ValueError:  # identified total mass not positive
-                nominal, rows = self.mmap.rows(q), None
-            if rows is None or not rows.h_omega > 0.0:
+                a_nom, h_omega = self.mmap.a_nominal(q), math.nan
+            if not h_omega > 0.0:
                 self.fallbacks += 1
-                return nominal.a, nominal.a, False
-            return rows.a, nominal.a, True
-        a_nom = self.mmap.rows(q).a
+                return a_nom, a_nom, False
+            return a_id, a_nom, True
+        a_nom = self.mmap.a_nominal(q)
         if self.reading == "nominal":
             return a_nom, a_nom, False
         correction = self.theta_form == "correction"

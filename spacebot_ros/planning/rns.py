@@ -108,10 +108,14 @@ def feedback_rates(
     a = H_omega_phi^T / H_omega from ``omega0 = c - a^T thetadot``. For k_omega = 1 and the
     true a this is Eq. (13) with the measured L_cm (a^+ omega0 = H^+ H_omega omega0 is the
     paper's K2 omega0 of Eq. 16), so it needs no L0, P0 and no model of c.
+
+    Evaluated as ``xi_dot + a^+ (k_omega omega0 - a^T (xi_dot - thetadot))``: the same
+    expression with thetadot + (xi_dot - thetadot) = xi_dot collected (four small-array
+    operations instead of seven; only the round-off differs).
     """
     a_pinv = pinv.pinv(a_hat)
     w = xi_dot - theta_dot
-    return theta_dot + k_omega * omega0 * a_pinv + w - a_pinv * float(a_hat @ w)
+    return xi_dot + a_pinv * (k_omega * omega0 - float(a_hat @ w))
 
 
 class ReferenceIntegrator:
