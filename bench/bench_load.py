@@ -8,6 +8,12 @@ against the steps, the steps the bag says it lacks (metadata.yaml custom_data
 ``--priority N`` (realtime only) to show the priority no longer starves anything.
 
     python bench/bench_load.py [--burners 2] [--lockstep 40] [--realtime 20] [--priority 0]
+        [--second-graph] [-p FILE]... [--set SEC:KEY=VAL]...
+
+``--second-graph`` also runs another graph (the default scenario, lockstep, no bag) on another
+``ROS_DOMAIN_ID`` for as long as the measured runs take; ``-p`` / ``--set`` go to the measured
+runs (e.g. the proposed method: ``-p config/planner_arns_payload.yaml -p
+config/schemes/s5_model_pso_elm_1khz.yaml``).
 """
 
 from __future__ import annotations
@@ -36,13 +42,15 @@ def burn() -> None:
         x = (x * 1103515245 + 12345) & 0xFFFFFFFF
 
 
-def run(mode: str, duration: float, priority: int, tmp: Path, domain: int) -> dict:
+def run(mode: str, duration: float, priority: int, tmp: Path, domain: int,
+        files: list[str] = (), sets: list[str] = ()) -> dict:
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = tmp / f"{mode}.json"
     cmd = [sys.executable, "-m", "spacebot_ros.bringup", "-p", str(CONFIG), "--mode", mode,
            "--duration", str(duration), "--bag-root", str(tmp / mode), "--json", str(out),
-           "--quiet", "--priority", str(priority)]
+           "--quiet", "--priority", str(priority),
+           *[a for f in files for a in ("-p", f)], *[a for kv in sets for a in ("--set", kv)]]
     t0 = time.monotonic()
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     wall = time.monotonic() - t0
@@ -74,21 +82,37 @@ def main() -> int:
     ap.add_argument("--priority", type=int, default=0)
     ap.add_argument("--domain", type=int, default=91)
     ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--second-graph", action="store_true",
+                    help="also run another graph (default scenario, lockstep) on another domain")
+    ap.add_argument("-p", dest="files", action="append", default=[])
+    ap.add_argument("--set", dest="sets", action="append", default=[])
     args = ap.parse_args()
     burners = [mp.Process(target=burn, daemon=True) for _ in range(args.burners)]
     for b in burners:
         b.start()
+    second = None
+    if args.second_graph:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(args.domain + 50)}
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        second = subprocess.Popen(
+            [sys.executable, "-m", "spacebot_ros.bringup", "-p", str(CONFIG), "--duration",
+             "100000", "--no-record", "--quiet"], env=env, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL)
     rows = []
     try:
         time.sleep(2.0)
         with tempfile.TemporaryDirectory(prefix="bench-load-") as tmp:
             for mode, dur in (("lockstep", args.lockstep), ("realtime", args.realtime)):
                 if dur > 0:
-                    rows.append(run(mode, dur, args.priority, Path(tmp), args.domain))
+                    rows.append(run(mode, dur, args.priority, Path(tmp), args.domain,
+                                    args.files, args.sets))
                     print(json.dumps(rows[-1], indent=1), flush=True)
     finally:
         for b in burners:
             b.terminate()
+        if second is not None:
+            second.terminate()
+            second.wait(timeout=30)
     def complete(r: dict) -> bool:
         """Lockstep: every per-step topic full. Realtime: every state the plant published is
         in the bag; the loop's answers may be fewer (a state not answered within its tick is
@@ -98,7 +122,8 @@ def main() -> int:
         return r["exit"] == 0 and bool(miss) and not any(miss[k] for k in keys)
 
     ok = all(complete(r) for r in rows)
-    print(f"{args.burners} CPU-bound processes beside the runs: "
+    print(f"{args.burners} CPU-bound processes{' and a second graph' if second else ''} beside "
+          "the runs: "
           f"{'every run complete, full bags' if ok else 'NOT all complete'}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))

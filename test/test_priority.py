@@ -90,3 +90,24 @@ def test_a_child_of_a_fifo_process_starts_under_the_normal_scheduler():
     if out.stdout.startswith("REFUSED"):
         pytest.skip("SCHED_FIFO not permitted here")
     assert int(out.stdout.strip()) == os.SCHED_OTHER
+
+
+def test_a_realtime_graph_with_priority_80_runs_to_the_end(tmp_path):
+    """--priority 80 used to end the controller, recorder and viewer with SIGXCPU before their
+    peers matched (they inherited bringup's FIFO and budget). Now only the plant's and the
+    controller's threads take it, once matched: the run completes and the bag is whole."""
+    from graph_helpers import graph_env, run_bringup
+    from test_graph import _require_ros
+
+    from spacebot_ros.bringup.options import realtime_priority_allowed
+
+    _require_ros()
+    if realtime_priority_allowed(80):
+        pytest.skip("SCHED_FIFO not permitted here")
+    run = run_bringup(tmp_path, "--duration", "2.0", "--mode", "realtime", "--priority", "80",
+                      env=graph_env())
+    assert run.returncode == 0, run.explain()
+    assert "SIGXCPU" not in run.stderr
+    reports = run.result["reports"]
+    assert set(reports) >= {"plant", "planner", "controller", "recorder", "viewer"}
+    assert all(r["exit_code"] == 0 for r in reports.values())

@@ -92,6 +92,10 @@ def execute(run: Bringup) -> int:
             finished = plant.finished if plant is not None else None
             steps = finished.get("steps", 0) if finished else run.steps
             run.stop(steps, bool(finished and finished.get("complete")))
+            if run.priority:  # supervision is over: the summary's bag reading is no loop
+                from spacebot_ros.nodes.priority import drop_realtime_priority, thread_ids
+
+                drop_realtime_priority(thread_ids())
             for s, h in old.items():
                 signal.signal(s, h)
     reports = {n: c.done for n, c in run.children.items() if c.done is not None}

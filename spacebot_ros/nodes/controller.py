@@ -128,6 +128,7 @@ class ControllerNode(GraphNode):
         if not self.state.finite(got):
             self.nonfinite += 1
             return
+        self.ctx.sim_time(t_ns)
         ref = self.reference_for(t_ns) if self.lookup else self.state.reference(t_ns, got)
         if ref is None:
             if self.newest_ref:
@@ -135,7 +136,6 @@ class ControllerNode(GraphNode):
             else:  # lockstep, multi-rate: answered once the reference serving it is in
                 self.parked = (t_ns, got)
             return
-        self.ctx.sim_time(t_ns)
         meas = self.state.measurement(t_ns, got)
         if self.join_estimate:
             self.controller.set_payload_estimate(estimate_from(got["est"]))

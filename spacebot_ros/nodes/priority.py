@@ -64,7 +64,7 @@ def set_realtime_priority(
         resource.setrlimit(resource.RLIMIT_RTTIME, (soft, hard))
 
         def demote(_signum: int, _frame: object) -> None:
-            drop_realtime_priority(tids)
+            drop_realtime_priority(thread_ids())  # threads started since inherited it too
             if on_demoted is not None:
                 on_demoted(
                     f"a real-time thread ran {soft / 1000:g} ms without blocking "
