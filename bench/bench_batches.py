@@ -140,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--planner-every", default="",
                         help="comma-separated run.planner_every values to try on 'now' (e.g. 4)")
     parser.add_argument("--json", help="write every row and the medians here")
+    parser.add_argument("--only", default="",
+                        help="';'-separated variant names to run (default: all of them)")
     args = parser.parse_args(argv)
     cases = [c for c in args.cases.split(",") if c]
     variants: list[tuple[str, list[str], int]] = [
@@ -149,6 +151,15 @@ def main(argv: list[str] | None = None) -> int:
     for prio in [int(p) for p in args.priorities.split(",") if p]:
         variants += [(f"now, FIFO {prio} all threads", ["/**:graph.rt_threads=all"], prio),
                      (f"now, FIFO {prio} loop thread", ["/**:graph.rt_threads=loop"], prio)]
+        for every in [int(m) for m in args.planner_every.split(",") if m]:
+            variants.append((f"now, FIFO {prio} all threads, planner every {every}",
+                             ["/**:graph.rt_threads=all", f"/**:run.planner_every={every}"],
+                             prio))
+            variants.append((f"now, FIFO {prio} all threads + planner, planner every {every}",
+                             ["/**:graph.rt_threads=all", "/**:graph.rt_nodes=loop",
+                              f"/**:run.planner_every={every}"], prio))
+    if args.only:
+        variants = [v for v in variants if v[0] in args.only.split(";")]
     rows: dict[tuple[str, str, str], list[dict]] = {}
     domain = 100 + os.getpid() % 30
     with tempfile.TemporaryDirectory(prefix="bench-batches-") as tmp:

@@ -245,6 +245,9 @@ class ControllerNode(GraphNode):
                 "late_by_steps": list(self.late_by)} if self.newest_ref else {}),
         }
 
+    def on_ready(self) -> None:
+        self.publish_diagnostics()  # one-time costs of the first status now, not at 1 s
+
     def publish_diagnostics(self) -> None:
         values = {
             "steps_total": self.state.compute.count,

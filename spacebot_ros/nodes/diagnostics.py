@@ -58,6 +58,14 @@ def percentiles_ms(seconds: Sequence[float] | np.ndarray) -> dict[str, float]:
     }
 
 
+def warm_up() -> None:
+    """Pay numpy's one-time costs before the loop: the first np.percentile of a process takes
+    ~23 ms here (lazy imports), which at the plant's first 1 Hz status (step 1000) held that
+    step's torque and was the realtime run's maximum latency."""
+    percentiles_ms(np.array([1e-3, 2e-3, 3e-3]))
+    np.std(np.array([1.0, 2.0]))
+
+
 def cpu_seconds() -> float:
     """CPU time (user + system) of this process so far."""
     ru = resource.getrusage(resource.RUSAGE_SELF)

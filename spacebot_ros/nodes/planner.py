@@ -139,6 +139,9 @@ class PlannerNode(GraphNode):
         return {**self.state.figures(interval), "identifier_updates": self.identifier_updates,
                 **self.batch.figures()}
 
+    def on_ready(self) -> None:
+        self.publish_diagnostics()  # one-time costs of the first status now, not at 1 s
+
     def publish_diagnostics(self) -> None:
         values = {
             "steps_total": self.state.compute.count,

@@ -141,6 +141,9 @@ class PlantNode(GraphNode):
 
     # ------------------------------------------------------------------------ start / stop
     def on_ready(self) -> None:
+        # a first status now: the first /diagnostics message pays one-time costs (~13 ms
+        # here) that at step 1000 delayed that step's torque (the run's maximum latency)
+        self.publish_diagnostics()
         if not self.ctx.control.enabled:  # standalone: give the other nodes time to match
             delay = float(self.ctx.params["graph.start_delay"])
             self.ctx.log(f"endpoints matched; first step in {delay:g} s")

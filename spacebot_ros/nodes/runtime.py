@@ -26,7 +26,7 @@ from typing import Any
 
 from spacebot_ros.bag.topics import GRAPH_TOPICS
 from spacebot_ros.nodes.convert import StepTime
-from spacebot_ros.nodes.diagnostics import cpu_seconds
+from spacebot_ros.nodes.diagnostics import cpu_seconds, warm_up
 from spacebot_ros.nodes.parameters import declare_params
 from spacebot_ros.nodes.priority import set_realtime_priority
 from spacebot_ros.nodes.qos import loop_qos, publisher_qos
@@ -352,6 +352,7 @@ def run_node(
             ctx.drive_clock()
     freeze_parameters(node)
     impl = build(ctx)
+    warm_up()  # numpy's lazy first calls now, not in the loop's first status
 
     executor = EventsExecutor(context=context)
     executor.add_node(node)
@@ -456,7 +457,10 @@ def take_priority(ctx: NodeContext, section: str) -> None:
     wanted = ("plant", "controller") if p["graph.rt_nodes"] == "torque_path" else LOOP_NODES
     if p["run.mode"] != "realtime" or section not in wanted or int(p["graph.rt_priority"]) <= 0:
         return
-    why_not = set_realtime_priority(int(p["graph.rt_priority"]), ctx.warn,
+    priority = int(p["graph.rt_priority"])
+    if section == "planner":  # below the torque's path: it may lag, never preempt it
+        priority = max(1, priority - 1)
+    why_not = set_realtime_priority(priority, ctx.warn,
                                     all_threads=p["graph.rt_threads"] == "all")
     if why_not:
         ctx.warn(f"running without real-time priority: {why_not}")

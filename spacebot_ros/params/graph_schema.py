@@ -106,9 +106,11 @@ GRAPH_PARAMS: dict[str, ParamSpec] = {
         99,
     ),
     "graph.rt_nodes": _s(
-        "torque_path",
+        "loop",
         "With graph.rt_priority: which nodes take it. torque_path: the plant and the "
-        "controller (the pipelined planner may lag a step); loop: the planner too",
+        "controller (the pipelined planner may lag a step); loop: the planner too, one "
+        "level below them (it preempts the recorder, the viewer and other work, never the "
+        "torque's path)",
         ("torque_path", "loop"),
     ),
     "graph.rt_threads": _s(
