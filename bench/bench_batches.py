@@ -9,8 +9,10 @@ sees the same machine, recorder and viewer on, 10 s:
   viewer on view_state);
 * with ``--planner-every M``: ``now`` with the planner on every M-th state (multi-rate);
 * with ``--priorities``: ``now`` with ``--priority N`` on every thread of the plant and the
-  controller (``graph.rt_threads=all``, the default with a priority) and on their loop
-  threads only (``graph.rt_threads=loop``).
+  controller (``graph.rt_threads=all``, ``graph.rt_nodes=torque_path``) and on their loop
+  threads only (``graph.rt_threads=loop``); with ``--planner-every`` too, those with the
+  multi-rate planner, and "+ planner": the planner one level below them (``graph.rt_nodes=
+  loop``, the default with a priority).
 
 Each realtime row: rate, fresh steps, state->torque p50 / p99 / max, watchdog trips, the base's
 attitude change, the planner's answered states, CPU per process per step and in total, and the
@@ -149,11 +151,12 @@ def main(argv: list[str] | None = None) -> int:
     for every in [int(m) for m in args.planner_every.split(",") if m]:
         variants.append((f"now, planner every {every}", [f"/**:run.planner_every={every}"], 0))
     for prio in [int(p) for p in args.priorities.split(",") if p]:
-        variants += [(f"now, FIFO {prio} all threads", ["/**:graph.rt_threads=all"], prio),
-                     (f"now, FIFO {prio} loop thread", ["/**:graph.rt_threads=loop"], prio)]
+        tp = "/**:graph.rt_nodes=torque_path"  # plant and controller only
+        variants += [(f"now, FIFO {prio} all threads", ["/**:graph.rt_threads=all", tp], prio),
+                     (f"now, FIFO {prio} loop thread", ["/**:graph.rt_threads=loop", tp], prio)]
         for every in [int(m) for m in args.planner_every.split(",") if m]:
             variants.append((f"now, FIFO {prio} all threads, planner every {every}",
-                             ["/**:graph.rt_threads=all", f"/**:run.planner_every={every}"],
+                             ["/**:graph.rt_threads=all", tp, f"/**:run.planner_every={every}"],
                              prio))
             variants.append((f"now, FIFO {prio} all threads + planner, planner every {every}",
                              ["/**:graph.rt_threads=all", "/**:graph.rt_nodes=loop",
