@@ -34,6 +34,16 @@ def test_a_fifo_loop_thread_that_never_blocks_is_demoted_within_its_budget():
     assert float(cpu) < 5.0  # the budget (0.2 s of CPU) ended it, not the 5 s guard
 
 
+def _in_child(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh Python; skip where it printed REFUSED (no SCHED_FIFO here)."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("REFUSED"):
+        pytest.skip("SCHED_FIFO not permitted here")
+    return out
+
+
 def test_only_the_calling_thread_gets_the_priority():
     code = (
         "import os, threading\n"
@@ -45,11 +55,7 @@ def test_only_the_calling_thread_gets_the_priority():
         "        for x in os.listdir('/proc/self/task')}\n"
         "print('REFUSED' if why else sorted(pols.values()))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=60)
-    assert out.returncode == 0, out.stderr
-    if out.stdout.startswith("REFUSED"):
-        pytest.skip("SCHED_FIFO not permitted here")
+    out = _in_child(code)
     assert out.stdout.strip() == str(sorted([os.SCHED_OTHER, os.SCHED_FIFO]))
 
 
@@ -64,11 +70,7 @@ def test_all_threads_gets_every_thread_of_the_process():
         "print('REFUSED' if why else sorted({current_policy(t) for t in thread_ids()}), "
         "len(thread_ids()))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=60)
-    assert out.returncode == 0, out.stderr
-    if out.stdout.startswith("REFUSED"):
-        pytest.skip("SCHED_FIFO not permitted here")
+    out = _in_child(code)
     policies, count = out.stdout.rsplit(" ", 1)
     assert policies == "['fifo']" and int(count) >= 4
 
@@ -84,18 +86,14 @@ def test_a_child_of_a_fifo_process_starts_under_the_normal_scheduler():
         "print('REFUSED' if why else subprocess.run([sys.executable, '-c', child], "
         "capture_output=True, text=True).stdout.strip())\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=60)
-    assert out.returncode == 0, out.stderr
-    if out.stdout.startswith("REFUSED"):
-        pytest.skip("SCHED_FIFO not permitted here")
+    out = _in_child(code)
     assert int(out.stdout.strip()) == os.SCHED_OTHER
 
 
 def test_a_realtime_graph_with_priority_80_runs_to_the_end(tmp_path):
     """--priority 80 used to end the controller, recorder and viewer with SIGXCPU before their
-    peers matched (they inherited bringup's FIFO and budget). Now only the plant's and the
-    controller's threads take it, once matched: the run completes and the bag is whole."""
+    peers matched (they inherited bringup's FIFO and budget). Now the loop nodes take it once
+    matched, the recorder and viewer never: the run completes and the bag is whole."""
     from graph_helpers import graph_env, run_bringup
     from test_graph import _require_ros
 
