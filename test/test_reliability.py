@@ -492,19 +492,19 @@ def test_a_recorder_stalled_for_a_second_and_a_half_loses_nothing(env, tmp_path)
 
 
 def test_a_bag_short_of_messages_says_exactly_which_steps_it_is_missing(env, tmp_path):
-    """The recorder is frozen (SIGSTOP) for longer than the publishers' 5 s of history, in a
+    """The recorder is frozen (SIGSTOP) for longer than the publishers' 1 s of history, in a
     realtime run of the previous wiring (the state on loop_state to the recorder): messages
     are lost. The run fails, and metadata.yaml and the summary name
     the missing steps of every per-step topic, exactly those absent from the bag."""
     import yaml
 
-    proc = _bringup(tmp_path, env, "--duration", "9.0", "--mode", "realtime",
-                    "--set", "/**:graph.batch_steps=0")  # batches keep 20 s: no loss in 7
+    proc = _bringup(tmp_path, env, "--duration", "6.0", "--mode", "realtime",
+                    "--set", "/**:graph.batch_steps=0")  # batches keep 20 s: no loss here
     seen = _wait_started(proc)
     pids = node_pids(proc.pid)
     _wait_sim_time(proc, seen, 1.0)
     os.kill(pids["recorder"], signal.SIGSTOP)
-    time.sleep(7.0)  # the fault itself: 7 s without the recorder (> 5 s of history)
+    time.sleep(2.5)  # the fault itself: 2.5 s without the recorder (> 1 s of history)
     os.kill(pids["recorder"], signal.SIGCONT)
     _, rest = proc.communicate(timeout=300)
     err = "".join(seen) + rest

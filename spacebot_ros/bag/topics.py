@@ -55,10 +55,8 @@ GRAPH_TOPICS: dict[str, TopicSpec] = {
     # z-rotation quaternion's z, w), labelled with the state stamp like torque_cmd. One
     # message on the torque's path instead of three; the same values as joint_states,
     # base_twist and base_pose, so it is not recorded.
-    # 5 s of history: a recorder stalled for seconds still gets every state (docs/graph.md)
     "loop_state": TopicSpec(
-        "/spacebot/loop_state", "std_msgs/msg/Float64MultiArray", stamp="label", recorded=False,
-        depth=5 * LOOP_DEPTH,
+        "/spacebot/loop_state", "std_msgs/msg/Float64MultiArray", stamp="label", recorded=False
     ),
     # graph.batch_steps > 0: the planner's answer for the controller in one message: q_d,
     # qdot_d, qddot_d (n each) and the payload estimate (m, m c_x, m c_y, J, valid), labelled
