@@ -14,6 +14,13 @@ controller does not join the reference by stamp: it answers each state at once w
 reference it holds for that step or before, q_d advanced to the step, and counts the late ones
 (``late_references``, ``late_by_steps``); lockstep always joins by stamp.
 
+With ``graph.batch_steps`` > 0 the reference and the payload estimate come in one
+/spacebot/loop_reference message, and the recorder's copy of the torque, the terms and the PSO
+state go into the controller's RecordBatch (nodes/batch.py; published as themselves only while
+someone else listens). With ``run.planner_every`` = M > 1 the controller keeps the references
+by the step they first serve and carries the serving one forward to each state
+(``interfaces.served_reference``); in lockstep a state waits for it.
+
 A state or reference holding a NaN or infinite value is skipped (counted as
 ``nonfinite_inputs``): no torque answers it, so the plant's watchdog (realtime) or its stall
 timeout (lockstep) takes over rather than a command computed from garbage.

@@ -9,6 +9,14 @@ so the controller answers state k+1 as soon as it arrives and the planner works 
 A planner that offers ``diagnostics()`` (a mapping of IdentifierState fields, or None when
 its identifier did not update) also has its identifier state published on
 /spacebot/identifier_state.
+
+With ``graph.batch_steps`` > 0 (docs/graph.md, "Batches") the controller gets the reference and
+the payload estimate in one /spacebot/loop_reference message, and the recorder gets the
+reference, the estimate and the identifier state in the planner's RecordBatch (nodes/batch.py);
+those topics are then published as themselves only while someone else listens. With
+``run.planner_every`` = M it answers every M-th state (on /spacebot/plan_state) and records
+one reference per step it serves, carried forward as the controller and the simulator carry it
+(``interfaces.served_reference``).
 """
 
 from __future__ import annotations

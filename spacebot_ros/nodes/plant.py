@@ -1,5 +1,11 @@
 """The plant node: the true robot, stepped in lockstep with the controller or on a 1 ms timer.
 
+With ``graph.batch_steps`` > 0 (docs/graph.md, "Batches") the loop gets the state as one
+/spacebot/loop_state message (the planner on /spacebot/plan_state with ``run.planner_every``
+> 1), the viewer on /spacebot/view_state at its rate, and the recorder the three state topics,
+momentum and /clock in the plant's RecordBatch (nodes/batch.py); those topics are published as
+themselves only while someone else listens. What follows describes each per-step message.
+
 Publishes joint_states, base_twist, base_pose, momentum (and /clock in lockstep) for every
 state k, takes torque_cmd. Lockstep: step k -> k+1 happens only when the torque computed from
 state k has arrived (matched by the state stamp the controller puts in the command's label),
