@@ -98,14 +98,14 @@ def analyze_main(argv: Sequence[str] | None = None) -> int:
 
 
 def plan_compare_main(argv: Sequence[str] | None = None) -> int:
-    """``spacebot plan-compare``: the reactionless planners side by side (issue 3)."""
+    """``spacebot plan-compare``: the reactionless planners side by side."""
     from spacebot_ros.compare.plan_compare import main as plan_main
 
     return plan_main(argv)
 
 
 def compare_main(argv: Sequence[str] | None = None) -> int:
-    """``spacebot compare``: schemes S0-S4 in both settings, Tables 3-6 (issue 4)."""
+    """``spacebot compare``: schemes S0-S5 in both settings, Tables 3-6."""
     from spacebot_ros.compare.compare_schemes import main as schemes_main
 
     return schemes_main(argv)
@@ -134,16 +134,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``spacebot <command> ...``: one front door for every command."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        helping = bool(argv) and argv[0] in ("-h", "--help")
+        if argv and not helping:  # name the problem, then the choices
+            print(f"spacebot: unknown command {argv[0]!r}; allowed: {', '.join(COMMANDS)}",
+                  file=sys.stderr)
         print("usage: spacebot {" + ",".join(COMMANDS) + "} ...\n"
               "  sim   run a scenario in the in-process simulator (spacebot sim --help)\n"
               "  analyze  tables 3-6 and figures 6-9 from bags (spacebot analyze --help)\n"
               "  sweep SPEC --out DIR  grid / Monte Carlo sweeps on Dask (spacebot sweep -h)\n"
-              "  compare  controller schemes S0-S4, paper and 1 kHz settings (issue 4)\n"
-              "  plan-compare  reactionless planners side by side (issue 3)\n"
+              "  compare  controller schemes S0-S5, paper and 1 kHz settings (compare -h)\n"
+              "  plan-compare  reactionless planners side by side (plan-compare -h)\n"
               "  bag   bag maintenance: spacebot bag repair DIR (after a hard kill)\n"
               "  animate  GIF / MP4 of a recorded run (spacebot animate BAG --help)",
-              file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
-        return 0 if argv and argv[0] in ("-h", "--help") else EXIT_BAD_INPUT
+              file=sys.stdout if helping else sys.stderr)
+        return 0 if helping else EXIT_BAD_INPUT
     return COMMANDS[argv[0]](argv[1:])
 
 
