@@ -78,15 +78,15 @@ def bag_main(argv: Sequence[str] | None = None) -> int:
     rep.add_argument("dirs", nargs="+", metavar="DIR")
     rep.add_argument("--force", action="store_true", help="repair even if it reads fine")
     args = parser.parse_args(argv)
-    from spacebot_ros.bag.repair import RepairError, repair
+    from spacebot_ros.bag.repair import RepairError, RepairInputError, repair
 
-    status = 0
+    status = 0  # 2: a path that is no run directory (bad input); 1: a repair that failed
     for path in args.dirs:
         try:
             print(repair(path, force=args.force).describe())
         except RepairError as exc:
             print(f"spacebot bag repair: {exc}", file=sys.stderr)
-            status = 1
+            status = max(status, EXIT_BAD_INPUT if isinstance(exc, RepairInputError) else 1)
     return status
 
 

@@ -60,4 +60,5 @@ def test_repair_leaves_a_good_bag_alone(tmp_path, default_params):
 def test_repair_of_a_directory_without_mcap_is_a_clear_error(tmp_path):
     out = subprocess.run([sys.executable, "-m", "spacebot_ros.cli", "bag", "repair",
                           str(tmp_path)], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 1 and "no .mcap file" in out.stderr and "Traceback" not in out.stderr
+    # bad input (no run directory): exit 2, as for every command
+    assert out.returncode == 2 and "no .mcap file" in out.stderr and "Traceback" not in out.stderr

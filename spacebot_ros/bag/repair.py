@@ -28,6 +28,10 @@ class RepairError(RuntimeError):
     """The directory cannot be repaired; the message says why and what was kept."""
 
 
+class RepairInputError(RepairError):
+    """The path given is not a run directory repair can work on (bad input: exit 2)."""
+
+
 @dataclass
 class RepairReport:
     path: Path
@@ -74,12 +78,12 @@ def repair(run_dir: str | Path, force: bool = False) -> RepairReport:
     """Rebuild ``run_dir``'s MCAP summary and metadata.yaml from the records on disk."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
-        raise RepairError(f"{run_dir}: not a directory")
+        raise RepairInputError(f"{run_dir}: not a directory")
     mcaps = sorted(run_dir.glob("*.mcap"))
     if not mcaps:
-        raise RepairError(f"{run_dir}: no .mcap file to repair")
+        raise RepairInputError(f"{run_dir}: no .mcap file to repair")
     if len(mcaps) > 1:
-        raise RepairError(f"{run_dir}: {len(mcaps)} .mcap files; repair handles one per run")
+        raise RepairInputError(f"{run_dir}: {len(mcaps)} .mcap files; repair handles one per run")
     if (run_dir / "metadata.yaml").exists() and _is_readable(run_dir) and not force:
         return RepairReport(run_dir, needed=False)
     source = mcaps[0]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from spacebot_ros.params import ConfigError
 
@@ -44,6 +45,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from spacebot_ros.sweep.report import report
 
     if args.report:
+        if not Path(args.report).is_dir():  # bad input, not a failed sweep
+            print(f"spacebot sweep --report {args.report}: no such directory", file=sys.stderr)
+            return 2
         return 0 if report(args.report) else 1
     if not args.spec or not args.out:
         print("spacebot sweep: SPEC.yaml and --out DIR are required (or --report DIR)",
