@@ -79,10 +79,7 @@ class RecordBatcher:
 
     def record(self, key: str, t_ns: int, raw: bytes) -> None:
         """One message of ``key`` stamped ``t_ns``: into the batch, and live if watched."""
-        if self.batching:
-            self.parts.append(raw)
-            self.keys.append(self.index[key])
-            self.stamps.append(t_ns)
+        self.copy(key, t_ns, raw)
         if self.watched(key):
             self.live[key].publish(raw)
 
