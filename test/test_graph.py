@@ -243,10 +243,12 @@ def test_recorder_takes_its_messages_in_batches_and_loses_none(lockstep_a, locks
 def test_a_peer_that_dies_still_gets_the_last_batches_into_the_bag(env, tmp_path):
     """A lockstep run stopped by SIGTERM to bringup mid-run: every producer flushes its
     partial batch on the way out, so the bag holds each recorder-only topic up to the last
-    state the loop answered (no gap at the end of a batch)."""
+    state the loop answered (no gap at the end of a batch). A batch of 10 000 steps is never
+    full before the stop (at 1.2-3 s of simulated time, whatever the load): every message of
+    those topics in the bag came in the flushed batch."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "spacebot_ros.bringup", "--duration", "30", "--mode",
-         "lockstep", "--bag-root", str(tmp_path / "bags"), "--set", "/**:graph.batch_steps=500"],
+         "lockstep", "--bag-root", str(tmp_path / "bags"), "--set", "/**:graph.batch_steps=10000"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in proc.stderr:  # the progress lines: the loop is running
         if line.lstrip().startswith("t =") and float(line.split()[2]) > 1.2:
@@ -258,7 +260,7 @@ def test_a_peer_that_dies_still_gets_the_last_batches_into_the_bag(env, tmp_path
     tau = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["torque_cmd"].name)]
     mom = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["momentum"].name)]
     js = [t for t, _ in bag_raw(bag, GRAPH_TOPICS["joint_states"].name)]
-    assert len(tau) > 1000 and len(tau) % 500, "stopped in the middle of a batch"
+    assert 1000 < len(tau) < 10000, "stopped in the middle of the first batch"
     assert tau == js[: len(tau)] and len(js) - len(tau) <= 1  # every answered state's torque
     assert mom == js
 
