@@ -362,6 +362,12 @@ def test_recorder_only_messages_encode_to_what_rosbags_reads_back(typestore: Any
         "spacebot_msgs/msg/IdentifierState")
     assert (ident.kind, ident.rows, ident.cols, ident.n_samples) == ("sw_rls", 2, 2, 12)
     assert ident.theta_hat.tolist() == [1.0, 2.0, 3.0, 4.0] and ident.eps2.size == 0
+    diag = {"kind": "sw_rls", "reading": "payload", "theta_hat": np.ones((7, 1)),
+            "eps1": [0.5, 0.25, -1.0], "eps2": [2.0, 3.0, 4.0], "trace_pn": 2.0, "n_samples": 9}
+    fast = encode.IdentifierStates()  # the planner node's: template patching, same bytes
+    assert fast(11, diag) == encode.identifier_state(11, diag)
+    assert fast(12, {**diag, "trace_pn": 3.0}) == encode.identifier_state(12, {**diag,
+                                                                                  "trace_pn": 3.0})
     pso = typestore.deserialize_cdr(encode.pso_state(
         2, {"best_fitness": [0.1], "adopted_count": [U64_MAX], "iteration": 4}),
         "spacebot_msgs/msg/PsoState")

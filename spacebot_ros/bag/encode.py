@@ -346,13 +346,72 @@ def controller_terms(t_ns: int, terms: Mapping[str, Any], tau: np.ndarray,
 def identifier_state(t_ns: int, d: Mapping[str, Any]) -> bytes:
     """spacebot_msgs/IdentifierState from a planner's ``diagnostics()`` mapping."""
     theta = np.atleast_2d(np.asarray(d.get("theta_hat", []), dtype=float))
-    rows, cols = (int(theta.shape[0]), int(theta.shape[1])) if theta.size else (0, 0)
+    _, _, _, rows, cols, _, _ = identifier_layout(d)
     msg = _T["spacebot_msgs/msg/IdentifierState"](
         header=header(t_ns), kind=str(d.get("kind", "")), reading=str(d.get("reading", "")),
         theta_hat=_f64(theta), rows=rows, cols=cols, eps1=_f64(d.get("eps1", [])),
         eps2=_f64(d.get("eps2", [])), trace_pn=float(d.get("trace_pn", 0.0)),
         n_samples=int(d.get("n_samples", 0)))
     return bytes(TYPESTORE.serialize_cdr(msg, "spacebot_msgs/msg/IdentifierState"))
+
+
+def identifier_layout(d: Mapping[str, Any]) -> tuple[Any, ...]:
+    """What fixes an IdentifierState's bytes but its values: kind, reading, the sizes of
+    theta_hat (and its rows, cols: a mapping's own, else theta_hat's 2-D shape), eps1, eps2."""
+    theta = np.atleast_2d(np.asarray(d.get("theta_hat", []), dtype=float))
+    rows, cols = (int(theta.shape[0]), int(theta.shape[1])) if theta.size else (0, 0)
+    return (str(d.get("kind", "")), str(d.get("reading", "")), int(theta.size),
+            int(d.get("rows", rows)), int(d.get("cols", cols)),
+            int(np.size(d.get("eps1", []))), int(np.size(d.get("eps2", []))))
+
+
+class IdentifierStateEncoder:
+    """Fast CDR of spacebot_msgs/IdentifierState for one layout (``identifier_layout``), ~2 us
+    a message against ~25 us for ``identifier_state`` through rosbags: as TemplateEncoder
+    does for the standard topics, serialize once with sentinels and patch the float64 fields,
+    the stamp and n_samples (a uint64) at their offsets (``test_arns`` checks it byte for
+    byte against rosbags)."""
+
+    _N_SENTINEL = 0x0123456789ABCDEF
+
+    def __init__(
+        self, kind: str, reading: str, n_theta: int, rows: int, cols: int, n_eps1: int, n_eps2: int
+    ) -> None:
+        self.sizes = (n_theta, n_eps1, n_eps2)
+
+        def build(sec: int, nsec: int, v: np.ndarray) -> bytes:
+            a, b = n_theta, n_theta + n_eps1
+            return identifier_state(_at(sec, nsec), {
+                "kind": kind, "reading": reading, "theta_hat": v[:a], "rows": rows,
+                "cols": cols, "eps1": v[a:b], "eps2": v[b:-1], "trace_pn": float(v[-1]),
+                "n_samples": self._N_SENTINEL})
+
+        self.template = TemplateEncoder(build, n_theta + n_eps1 + n_eps2 + 1)
+        self.n_at = self.template.template.find(struct.pack("<Q", self._N_SENTINEL))
+        if self.n_at < 0:
+            raise ValueError("n_samples sentinel not found in the IdentifierState template")
+
+    def __call__(self, t_ns: int, diag: Mapping[str, Any]) -> bytes:
+        values = np.concatenate((np.ravel(diag["theta_hat"]), np.ravel(diag["eps1"]),
+                                 np.ravel(diag["eps2"]), [float(diag["trace_pn"])]))
+        buf = bytearray(self.template(t_ns, values))
+        struct.pack_into("<Q", buf, self.n_at, int(diag["n_samples"]))
+        return bytes(buf)
+
+
+class IdentifierStates:
+    """IdentifierState bytes of any layout, through one IdentifierStateEncoder per layout met
+    (a planner's layout is fixed within a run: built once, ~2 us a message after)."""
+
+    def __init__(self) -> None:
+        self.encoders: dict[tuple[Any, ...], IdentifierStateEncoder] = {}
+
+    def __call__(self, t_ns: int, diag: Mapping[str, Any]) -> bytes:
+        key = identifier_layout(diag)
+        enc = self.encoders.get(key)
+        if enc is None:
+            enc = self.encoders[key] = IdentifierStateEncoder(*key)
+        return enc(t_ns, diag)
 
 
 def pso_state(t_ns: int, d: Mapping[str, Any]) -> bytes:

@@ -73,6 +73,7 @@ class PlannerNode(GraphNode):
 
             self.loop_ref_pub = ctx.publisher("loop_reference", Float64MultiArray)
         self.no_estimate = np.zeros(5)
+        self.ident_bytes = encode.IdentifierStates()  # template CDR, ~2 us (rosbags: ~25)
         self.identifier_updates = 0
         # run.pipeline_planner: the answer to state k serves step k+1 (state 0's also step 0)
         self.pipeline = bool(ctx.params["run.pipeline_planner"])
@@ -106,7 +107,7 @@ class PlannerNode(GraphNode):
             d = self.planner.diagnostics()
             if d:
                 if self.batch.wants("identifier_state"):
-                    self.batch.record("identifier_state", t_ns, encode.identifier_state(t_ns, d))
+                    self.batch.record("identifier_state", t_ns, self.ident_bytes(t_ns, d))
                 self.identifier_updates += 1
         self.batch.end_step(self.last_served)
 
