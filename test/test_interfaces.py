@@ -58,7 +58,8 @@ FIELDS = {
     ],
     "PsoState": ["header", "best_fitness", "fitness_in_use", "adopted_count", "iteration"],
     "Momentum": ["header", "p_x", "p_y", "l_com", "l_origin", "com_x", "com_y", "t"],
-    "PayloadEstimate": ["header", "mass", "first_moment", "inertia", "valid", "trace_pn"],
+    "PayloadEstimate": ["header", "mass", "first_moment", "inertia", "valid", "trace_pn",
+                        "parameters", "com", "inertia_cm"],
     "RecordBatch": ["producer", "sequence", "topics", "keys", "stamps_ns", "ends", "data"],
 }
 U64_MAX = 2**64 - 1
@@ -133,7 +134,9 @@ def _samples(m: ModuleType) -> dict[str, Any]:
         p_x=259.0, p_y=103.6, l_com=-12.34, l_origin=56.78, com_x=0.0123, com_y=-0.0456, t=5.001
     )
     est = m.PayloadEstimate(
-        mass=19.999999999, first_moment=[24.99, -1e-300], inertia=36.25, valid=True, trace_pn=7e-5
+        mass=19.999999999, first_moment=[24.99, -1e-300], inertia=36.25, valid=True, trace_pn=7e-5,
+        parameters=[70.5, 7.05, -3.525, 21.15, 11.3, 0.3525, 12.5, -2.115, 1.0575, 4.0],
+        com=[0.1, -0.05, 0.3], inertia_cm=[4.7, 0, 0, 0, 5.88, 0, 0, 0, 3.06],
     )
     return {
         "PayloadEstimate": _stamp(est, 10, 1000000, ""),
@@ -375,7 +378,23 @@ def test_recorder_only_messages_encode_to_what_rosbags_reads_back(typestore: Any
     assert pso.adopted_count.tolist() == [U64_MAX] and pso.iteration == 4
     est = typestore.deserialize_cdr(encode.payload_estimate(3, None),
                                     "spacebot_msgs/msg/PayloadEstimate")
-    assert not est.valid and est.mass == 0.0
+    assert not est.valid and est.mass == 0.0 and est.parameters.size == 0
+    # a URDF robot's estimate: all ten parameters, and the CoM and I_cm they give
+    from spacebot_ros.dynamics.spatial_map import pi_from_body
+
+    com, i_cm = np.array([0.1, -0.05, 0.3]), np.array([[4.7, 0.1, 0.0], [0.1, 5.88, -0.2],
+                                                      [0.0, -0.2, 3.06]])
+    pi = pi_from_body(70.5, com, i_cm)
+    est = typestore.deserialize_cdr(encode.payload_estimate(4, {
+        "mass": pi[0], "first_moment": pi[1:3], "inertia": pi[9], "valid": True,
+        "trace_pn": 1.0, "pi10": pi}), "spacebot_msgs/msg/PayloadEstimate")
+    assert est.parameters.tolist() == pi.tolist() and est.inertia == pi[9]
+    assert np.allclose(est.com, com, atol=1e-14)
+    assert np.allclose(est.inertia_cm.reshape(3, 3), i_cm, atol=1e-12)
+    unphysical = typestore.deserialize_cdr(encode.payload_estimate(5, {
+        "mass": -1.0, "first_moment": pi[1:3], "inertia": pi[9], "valid": False,
+        "trace_pn": 1.0, "pi10": np.r_[-1.0, pi[1:]]}), "spacebot_msgs/msg/PayloadEstimate")
+    assert unphysical.parameters.size == 10 and unphysical.com.size == 0
 
 
 # ------------------------------------------------ tf2_msgs (msg_defs_tf2/): TFMessage for /tf

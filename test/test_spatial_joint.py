@@ -7,7 +7,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spacebot_ros.bringup.preflight import graph_refusals
 from spacebot_ros.dynamics.spatial_joint import SpatialJointDynamics
 from spacebot_ros.dynamics.spatial_map import SpatialMomentumMap, pi_from_body
 from spacebot_ros.dynamics.spatial_plant import merged_model
@@ -91,16 +90,22 @@ def _capture(t: float) -> dict:
     return {**SHORT, "plant": plant, "planner": {"estimate.reset_residual": 1.0}}
 
 
-def test_s5_loads_for_a_free_flyer_urdf_robot_and_the_graph_refuses_it():
+def test_s5_loads_for_a_free_flyer_urdf_robot_and_the_loop_carries_its_ten_parameters():
+    """The graph's loop_reference tail (and PayloadEstimate's ``parameters``) hand the
+    controller node all ten parameters, as the simulator hands them in process."""
+    from spacebot_ros.nodes.codec import SPATIAL_ESTIMATE_SIZE
+    from spacebot_ros.nodes.convert import estimate_from, estimate_values
+
     p = load_params(SPATIAL_S5, SHORT)
     assert p.values["controller"]["scheme"] == "s5_model_pso_elm"
-    (problem,) = graph_refusals(p)
-    assert "in-process simulator only" in problem and "PayloadEstimate" in problem
-    s4 = load_params(SPATIAL_S5, {**SHORT, "controller": {"scheme": "s4_pso_elm"}})
-    assert graph_refusals(s4) == []
-    planar = load_params([CONFIG / "default.yaml", CONFIG / "planner_arns_payload.yaml",
-                          CONFIG / "schemes" / "s5_model_pso_elm_1khz.yaml"])
-    assert graph_refusals(planar) == []
+    pi = pi_from_body(*BODY)
+    est = {"mass": pi[0], "first_moment": pi[1:3], "inertia": pi[9], "valid": True,
+           "trace_pn": 1.0, "pi10": pi}
+    back = estimate_from(estimate_values(est, SPATIAL_ESTIMATE_SIZE))
+    assert np.array_equal(back["pi10"], pi) and back["valid"] and back["mass"] == pi[0]
+    planar = estimate_from(estimate_values(est, 5))
+    assert "pi10" not in planar and planar["inertia"] == pi[9]
+    assert not estimate_from(estimate_values(None, SPATIAL_ESTIMATE_SIZE))["valid"]
 
 
 def test_s5_on_a_planar_base_urdf_is_refused():

@@ -2,8 +2,8 @@
 # tau = M*_hat [qdd_d - (K + Lambda) ed - K Lambda e + u_A + u_R] + c*_hat, with M*_hat, c*_hat the
 # joint-space dynamics of the URDF robot (its six base rows eliminated) plus the spatial planner's
 # ten identified payload parameters on the tip link (dynamics/spatial_joint.py; docs/method.md §7,
-# "S5 on the spatial model"). In-process simulator only (spacebot-sim): the node graph refuses S5
-# on a URDF robot. Layer it after the spatial planner preset, e.g. the target case:
+# "S5 on the spatial model"), in the simulator and the node graph alike. Layer it after the
+# spatial planner preset, e.g. the target case:
 #   spacebot-sim -p config/default.yaml -p config/robots/spatial7.yaml \
 #       -p config/robots/spatial7_capture_target.yaml -p config/planner_arns_spatial.yaml \
 #       -p config/schemes/s5_spatial_1khz.yaml --duration 40

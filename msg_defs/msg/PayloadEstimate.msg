@@ -17,3 +17,15 @@ float64 inertia
 bool valid
 # trace(PN) of the identifier that produced it (Eq. 18)
 float64 trace_pn
+
+# A URDF robot with a free-flyer base (robot.urdf, robot.base free_flyer; docs/method.md §7.3):
+# all ten inertial parameters the momentum is linear in, about the tip frame's origin in the tip
+# frame, in Pinocchio's order (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)
+# [kg, kg m, kg m^2]; the planar fields above are their (m, m c_x, m c_y, I_zz). Empty for the
+# planar model, whose estimate is the four above.
+float64[] parameters
+# from parameters: the CoM c = (m c) / m [m] in the tip frame, and the inertia about it,
+# I_cm = I_O - m (|c|^2 E - c c^T), row-major 3 x 3 [kg m^2] (empty where parameters is, or
+# where m <= 0)
+float64[] com
+float64[] inertia_cm

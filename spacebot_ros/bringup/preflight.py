@@ -9,7 +9,6 @@ from spacebot_ros.bringup.environment import child_env
 
 if TYPE_CHECKING:
     from spacebot_ros.bringup.supervisor import Bringup
-    from spacebot_ros.params import Params
 
 import os
 import tempfile
@@ -28,7 +27,7 @@ def preflight(run: Bringup) -> list[str]:
     spacebot graph on this domain."""
     import importlib
 
-    problems = graph_refusals(run.params)
+    problems: list[str] = []
     try:
         importlib.import_module("spacebot_msgs.msg")
     except ImportError as exc:
@@ -58,26 +57,6 @@ def preflight(run: Bringup) -> list[str]:
                 f"graph or node: {'; '.join(busy)}. Pick another ROS_DOMAIN_ID, or stop "
                 "it (--no-domain-check to start anyway)"
             )
-    return problems
-
-
-def graph_refusals(params: Params) -> list[str]:
-    """What the in-process simulator runs but the node graph cannot (empty: nothing).
-
-    S5 on a URDF robot reads the spatial planner's ten payload parameters (``pi10`` of
-    ``SpatialArnsPlanner.payload_estimate``, docs/method.md §7 "S5 on the spatial model"); the
-    graph's spacebot_msgs/PayloadEstimate carries the planar four (m, m c_x, m c_y, I_zz), so
-    its controller would run on a different model than the simulator's: refused here.
-    """
-    problems = []
-    if params.shared.get("robot.urdf") and \
-            params.values["controller"]["scheme"] == "s5_model_pso_elm":
-        problems.append(
-            "controller.scheme = 's5_model_pso_elm' with a URDF robot (robot.urdf = "
-            f"{params.shared['robot.urdf']!r}) runs in the in-process simulator only "
-            "(spacebot-sim): its payload model has ten inertial parameters, the node graph's "
-            "PayloadEstimate message carries the planar four; use spacebot-sim, or a per-joint "
-            "scheme (s0_pd .. s4_pso_elm) in the graph")
     return problems
 
 

@@ -34,9 +34,9 @@ input); no model is rebuilt per step. ``test_model_based`` checks M*, c* against
 A URDF robot with a free-flyer base (``robot.urdf`` set) runs the same law on
 ``dynamics.spatial_joint.SpatialJointDynamics``: the six base rows eliminated by the same Schur
 complement, the payload the planner's ten parameters pi = (m, m c, I_O) on the tip link
-(``SpatialArnsPlanner.payload_estimate()['pi10']``, in process only: the node graph's
-PayloadEstimate carries the planar four, so the graph refuses S5 on a URDF robot,
-docs/method.md §7 "S5 on the spatial model").
+(``SpatialArnsPlanner.payload_estimate()['pi10']``; in the node graph the tail of
+loop_reference or PayloadEstimate's ``parameters``, docs/method.md §7 "S5 on the spatial
+model").
 """
 
 from __future__ import annotations

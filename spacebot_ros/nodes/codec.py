@@ -122,6 +122,9 @@ def _clock(t_ns: int) -> bytes:
 
 ESTIMATE_SIZE = 5
 """loop_reference's tail: the payload estimate (m, m c_x, m c_y, J, valid as 0 or 1)."""
+SPATIAL_ESTIMATE_SIZE = ESTIMATE_SIZE + 10
+"""A URDF robot's tail: the five above, then all ten inertial parameters (PayloadEstimate's
+``parameters``), which S5 on the spatial model needs (docs/method.md §7.6)."""
 
 
 class LoopCodecs:
@@ -179,11 +182,13 @@ class LoopCodecs:
         )
         self.loop_state = Codec(state, label_at=state.template.find(b"#" * LABEL_DIGITS))
         # loop_reference (graph.batch_steps > 0): q_d, qdot_d, qddot_d and the payload
-        # estimate (m, m c_x, m c_y, J, valid) of the step it serves, one message
+        # estimate (m, m c_x, m c_y, J, valid; a URDF robot's also its ten parameters) of the
+        # step it serves, one message
         self.reference_size = 3 * n
+        self.estimate_size = SPATIAL_ESTIMATE_SIZE if spatial else ESTIMATE_SIZE
         ref = TemplateEncoder(
-            lambda s, ns, v: encode.float64_array(v, _LABEL_SENTINEL), 3 * n + ESTIMATE_SIZE,
-            stamped=False,
+            lambda s, ns, v: encode.float64_array(v, _LABEL_SENTINEL),
+            3 * n + self.estimate_size, stamped=False,
         )
         self.loop_reference = Codec(ref, label_at=ref.template.find(b"#" * LABEL_DIGITS))
         self.clock = Codec(TemplateEncoder(lambda s, ns, v: _clock(_ns(s, ns)), 0))

@@ -36,7 +36,7 @@ import numpy as np
 
 from spacebot_ros.bag import encode
 from spacebot_ros.nodes import diagnostics, runtime
-from spacebot_ros.nodes.convert import reference_from, stamp_ns
+from spacebot_ros.nodes.convert import estimate_from, reference_from, stamp_ns
 from spacebot_ros.nodes.qos import loop_qos
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import AHEAD_DEPTH, PlantStateInput
@@ -46,12 +46,6 @@ DESCRIPTION = (
     "(Float64MultiArray) out, from the controller named by the 'scheme' parameter."
 )
 
-
-
-def estimate_from(values: np.ndarray) -> dict[str, Any]:
-    """The controller's estimate mapping from (m, m c_x, m c_y, J, valid)."""
-    return {"mass": values[0], "first_moment": values[1:3], "inertia": values[3],
-            "valid": bool(values[4])}
 
 
 class ControllerNode(GraphNode):
@@ -98,13 +92,12 @@ class ControllerNode(GraphNode):
         if self.lookup:
             from trajectory_msgs.msg import JointTrajectory
 
-            from spacebot_ros.nodes.convert import LoopInput
+            from spacebot_ros.nodes.convert import LoopInput, loop_reference_input
 
             n = len(ctx.params["robot.joint_names"])
             key = "loop_reference" if ctx.batched else "reference"
             if ctx.batched:
-                self.ref_in = LoopInput(key, self.state.codecs.loop_reference, Float64MultiArray,
-                                        n)
+                self.ref_in = loop_reference_input(self.state.codecs, n)
             else:
                 self.ref_in = LoopInput(key, self.state.codecs.reference, JointTrajectory, n)
             ctx.subscription(key, self.ref_in.msg_type, self.on_reference,
@@ -225,9 +218,10 @@ class ControllerNode(GraphNode):
         self.estimates += 1
         if not self.uses_estimate:
             return
-        values = np.array([msg.mass, *msg.first_moment, msg.inertia, float(msg.valid)])
+        values = np.array([msg.mass, *msg.first_moment, msg.inertia, float(msg.valid),
+                           *msg.parameters])  # a URDF robot's ten parameters follow
         if not np.all(np.isfinite(values)):  # never stall the join on a bad estimate
-            values = np.zeros(5)
+            values = np.zeros(len(values))
         if self.join_estimate:
             self.state.join.add("est", stamp_ns(msg.header.stamp), values)
         else:

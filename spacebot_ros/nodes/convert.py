@@ -7,7 +7,7 @@ bytes, by full deserialization; ``StampJoin`` pairs the plant's three state topi
 from __future__ import annotations
 
 import array
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -163,13 +163,8 @@ def _loop_state_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
     return _labelled_values(msg, 3 * n + 7)
 
 
-def _loop_reference_values(msg: Any, n: int) -> tuple[int, np.ndarray] | None:
-    return _labelled_values(msg, 3 * n + 5)
-
-
 FALLBACKS = {
     "loop_state": _loop_state_values,
-    "loop_reference": _loop_reference_values,
     "joint_states": _js_values,
     "base_twist": _twist_values,
     "base_pose": _pose_values,
@@ -235,6 +230,38 @@ def loop_state_input(codecs: Any, n: int) -> LoopInput:
     size = codecs.state_size
     return LoopInput("loop_state", codecs.loop_state, Float64MultiArray, n,
                      lambda msg, _n: _labelled_values(msg, size))
+
+
+def loop_reference_input(codecs: Any, n: int) -> LoopInput:
+    """The decoder of loop_reference, of the codecs' layout (3n reference values, then the
+    estimate: ``codecs.estimate_size``)."""
+    from std_msgs.msg import Float64MultiArray
+
+    size = codecs.reference_size + codecs.estimate_size
+    return LoopInput("loop_reference", codecs.loop_reference, Float64MultiArray, n,
+                     lambda msg, _n: _labelled_values(msg, size))
+
+
+def estimate_values(est: Mapping[str, Any] | None, size: int) -> np.ndarray:
+    """A planner's ``payload_estimate()`` as the loop carries it: (m, m c_x, m c_y, J, valid
+    as 0 or 1), then, ``size`` 15 (a URDF robot), its ten parameters (``pi10``; zeros where the
+    planner has none). None (no reading): zeros."""
+    out = np.zeros(size)
+    if est is not None:
+        out[:5] = (est["mass"], *est["first_moment"], est["inertia"], float(bool(est["valid"])))
+        if size > 5 and est.get("pi10") is not None:
+            out[5:15] = est["pi10"]
+    return out
+
+
+def estimate_from(values: np.ndarray) -> dict[str, Any]:
+    """The controller's estimate mapping from ``estimate_values``' layout (the planar four and
+    validity; ``pi10`` when the ten parameters follow, as S5 on a URDF robot reads them)."""
+    est = {"mass": values[0], "first_moment": values[1:3], "inertia": values[3],
+           "valid": bool(values[4])}
+    if len(values) >= 15:
+        est["pi10"] = values[5:15]
+    return est
 
 
 class StampJoin:

@@ -28,6 +28,7 @@ import numpy as np
 
 from spacebot_ros.bag import encode
 from spacebot_ros.nodes import diagnostics, runtime
+from spacebot_ros.nodes.convert import estimate_values
 from spacebot_ros.nodes.runtime import GraphNode, NodeContext
 from spacebot_ros.nodes.state_input import PlantStateInput
 
@@ -72,7 +73,6 @@ class PlannerNode(GraphNode):
             from std_msgs.msg import Float64MultiArray
 
             self.loop_ref_pub = ctx.publisher("loop_reference", Float64MultiArray)
-        self.no_estimate = np.zeros(5)
         self.ident_bytes = encode.IdentifierStates()  # template CDR, ~2 us (rosbags: ~25)
         self.identifier_updates = 0
         # run.pipeline_planner: the answer to state k serves step k+1 (state 0's also step 0)
@@ -120,9 +120,7 @@ class PlannerNode(GraphNode):
         t_ns = s * self.ctx.time.dt_ns
         values = np.concatenate((ref.q_d, ref.qd_d, ref.qdd_d))
         if self.loop_ref_pub is not None:
-            tail = self.no_estimate if est is None else np.array(
-                [est["mass"], *est["first_moment"], est["inertia"], float(bool(est["valid"]))],
-                float)
+            tail = estimate_values(est, self.codecs.estimate_size)
             self.loop_ref_pub.publish(
                 self.codecs.loop_reference.encode(t_ns, np.concatenate((values, tail))))
         end = s + 1 if (self.pipeline and s == 0) else min(s + self.every, self.steps)

@@ -60,8 +60,7 @@ class PlantStateInput:
             types = {"js": JointState, "twist": TwistStamped, "pose": PoseStamped}
             topics = list(STATE_TOPICS)
         if with_reference and ctx.batched:  # the reference and the estimate in one message
-            self.inputs["ref"] = convert.LoopInput("loop_reference", c.loop_reference,
-                                                   Float64MultiArray, n)
+            self.inputs["ref"] = convert.loop_reference_input(c, n)
             types["ref"] = Float64MultiArray
             topics.append(("ref", "loop_reference"))
         elif with_reference:

@@ -22,7 +22,7 @@ correction is phased in again. ``bound.velocity`` / ``bound.effort`` bound the c
 unbounded rates when the base tumbles or J_r is near singular. Not ported from the planar
 planner: the ``theta`` reading (the loader refuses it for a URDF robot), the null-space
 singularity avoidance (``nullspace.*``). S5 reads all ten parameters (``payload_estimate``'s
-``pi10``) in the in-process simulator only: the planar PayloadEstimate message has four.
+``pi10``): in the node graph PayloadEstimate's ``parameters`` and loop_reference's tail.
 
 Only the nominal robot (the URDF) is known here: the true payload never reaches this class.
 """
@@ -203,10 +203,10 @@ class SpatialArnsPlanner:
         parameters about the last joint's axis; here their analogue in the tip frame:
         ``mass`` m, ``first_moment`` (m c_x, m c_y), ``inertia`` I_zz about the tip frame's
         origin (on spatial7 the tip frame's z axis is j7's; on ETS-VII it is parallel to j6's,
-        0.266 m off). m c_z and the other five inertia terms do not fit: all ten, with P0 and
-        L0, are IdentifierState's theta_hat (``diagnostics``). ``valid`` is
-        ``estimate_valid``. ``pi10``: all ten (a copy), what S5 on the spatial model reads in
-        process (control/model_based.py); the message encoder takes only the planar keys."""
+        0.266 m off). ``valid`` is ``estimate_valid``. ``pi10``: all ten (a copy), the
+        message's ``parameters`` (with the CoM and I_cm they give) and what S5 on the spatial
+        model reads (control/model_based.py); with P0 and L0 they are also IdentifierState's
+        theta_hat (``diagnostics``)."""
         ident = self.payload_id
         if ident is None:
             return None
