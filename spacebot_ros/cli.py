@@ -56,6 +56,8 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     sim = Simulator(params)
     print(f"spacebot-sim: parameter files: {files_read(params)}",
           file=sys.stderr)
+    for note in params.notes:  # a preset's per-joint values fitted to a URDF robot
+        print(f"spacebot-sim: per-joint values: {note}", file=sys.stderr)
     print(f"spacebot-sim: scenario {params.shared['run.name']!r}, "
           f"{params.shared['run.duration']:g} s at dt = {params.shared['run.dt']:g} s",
           file=sys.stderr)

@@ -2,8 +2,10 @@
 docs/robots.md).
 
 spatial7 (config/robots/spatial7.yaml) with config/planner_arns_spatial.yaml - the 3-D Eq. (19)
-with the 10-parameter payload reading - and config/schemes/s5_spatial_1khz.yaml, lockstep,
-1.2 s: the graph's bag is the in-process simulator's bit for bit
+with the 10-parameter payload reading - and the paper robot's S5 preset
+(config/schemes/s5_model_pso_elm_1khz.yaml, its 4-joint gains fitted to the robot's by the
+loader and handed to the nodes by bringup, docs/robots.md "Presets on a robot of your own"),
+lockstep, 1.2 s: the graph's bag is the in-process simulator's bit for bit
 (graph_helpers.assert_bag_is_the_simulators), so the controller node's S5 ran on the ten
 parameters the planner node identified, as in process; and what the planner node publishes for
 a URDF robot is the in-process planner's, step by step: IdentifierState with theta_hat = (pi
@@ -34,7 +36,7 @@ ARNS = ROOT / "config" / "planner_arns_spatial.yaml"
 DURATION = 1.2
 STEPS = 1200
 DT_NS = 1_000_000
-S5 = ROOT / "config" / "schemes" / "s5_spatial_1khz.yaml"
+S5 = ROOT / "config" / "schemes" / "s5_model_pso_elm_1khz.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +51,9 @@ def runs(tmp_path_factory):
     from spacebot_ros.sim.simulator import Simulator
 
     over = {"/**": {"run.duration": DURATION}}
-    sim = Simulator(load_params([CONFIG, ROBOT, ARNS, S5], over))
+    params = load_params([CONFIG, ROBOT, ARNS, S5], over)
+    assert params.values["controller"]["gains.Lambda"] == [40.0] * 7  # spatial7's for_scheme
+    sim = Simulator(params)
     assert sim.controller.spatial
     planner = sim.planner
     assert isinstance(planner, SpatialArnsPlanner)
@@ -102,7 +106,10 @@ def test_the_payload_estimate_publishes_all_ten_parameters_and_the_body_they_giv
     assert graph.returncode == 0, graph.explain()
     msgs = bag_decoded(graph.bag, GRAPH_TOPICS["payload_estimate"].name)
     assert [t for t, _ in msgs] == [k * DT_NS for k in range(STEPS)]
-    for (_, msg), (diag, est) in zip(msgs, seen, strict=True):
+    # the S5 preset pipelines the planner (run.pipeline_planner): the answer to state k
+    # serves step k + 1 and is stamped so; state 0's also serves step 0
+    served = [seen[0], *seen[:-1]]
+    for (_, msg), (diag, est) in zip(msgs, served, strict=True):
         assert msg.mass == est["mass"] == diag["theta_hat"][0, 0]
         assert np.array_equal(msg.first_moment, est["first_moment"])
         assert msg.inertia == est["inertia"] == diag["theta_hat"][9, 0]

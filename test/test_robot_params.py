@@ -11,7 +11,8 @@ from spacebot_ros.params import ConfigError, load_params
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "config" / "default.yaml"
-ROBOTS = ROOT / "config" / "robots"
+CONFIG = ROOT / "config"
+ROBOTS = CONFIG / "robots"
 SHIPPED = {"spatial7": 7, "ets7": 6}
 
 
@@ -39,14 +40,65 @@ def test_each_shipped_robot_file_loads_over_the_default(name):
         assert len(p.values[section][key]) == n, key
 
 
-def test_a_per_joint_array_of_the_built_in_length_is_refused_for_a_urdf_robot(tmp_path):
+def test_a_per_joint_array_of_another_length_is_refused_where_the_robot_has_none(tmp_path):
+    bare = write(tmp_path, "bare.yaml", "/**:\n  ros__parameters:\n    robot:\n"
+                 f"      urdf: {ROBOTS / 'ets7.urdf'}\n    initial:\n      theta: [0.0, 0.0, "
+                 "0.0, 0.0, 0.0, 0.0]\n      theta_dot: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n")
     over = write(tmp_path, "short.yaml",
                  "controller:\n  ros__parameters:\n    torque_limit: [1.0, 1.0, 1.0, 1.0]\n")
     with pytest.raises(ConfigError) as err:
-        load_params([DEFAULT, ROBOTS / "spatial7.yaml", over])
+        load_params([bare, over])
     text = str(err.value)
-    assert "controller.torque_limit has 4 elements" in text
-    assert "the joints of robot.urdf (7)" in text
+    assert "short.yaml: controller.torque_limit has 4 elements" in text
+    assert "the joints of robot.urdf (6)" in text
+
+
+def test_a_preset_for_the_papers_robot_takes_the_robot_files_per_joint_values():
+    """The issue's command: the planar planner and S5 presets layered on spatial7.yaml. Their
+    4-joint lists give way to the robot file's (Lambda: its for_scheme value for S5), each
+    replacement named; everything else the presets set stays theirs."""
+    files = [DEFAULT, ROBOTS / "spatial7.yaml", CONFIG / "planner_arns_payload.yaml",
+             CONFIG / "schemes" / "s5_model_pso_elm_1khz.yaml"]
+    p = load_params(files, {"/**": {"run.duration": 5.0}})
+    robot = load_params([DEFAULT, ROBOTS / "spatial7.yaml"])
+    ctrl = p.values["controller"]
+    assert ctrl["scheme"] == "s5_model_pso_elm" and ctrl["adaptive.hidden_nodes"] == 60
+    for key in ("gains.K", "robust.E_max", "torque_limit"):
+        assert ctrl[key] == robot.values["controller"][key]
+    assert ctrl["gains.Lambda"] == [40.0] * 7
+    notes = "\n".join(p.notes)
+    assert "controller.gains.Lambda: " in notes and "for_scheme.s5_model_pso_elm" in notes
+    assert "s5_model_pso_elm_1khz.yaml's 4 values" in notes
+    assert len(p.notes) == 4
+    # S4's preset: the robot's own S0-S4 values, no for_scheme
+    s4 = load_params([DEFAULT, ROBOTS / "spatial7.yaml",
+                      CONFIG / "schemes" / "s4_pso_elm_1khz.yaml"])
+    assert s4.values["controller"]["gains.Lambda"] == [2.0] * 7
+
+
+def test_for_scheme_gives_way_to_a_later_file_for_this_robot_and_never_to_a_bad_override(
+        tmp_path):
+    files = [DEFAULT, ROBOTS / "spatial7.yaml",
+             CONFIG / "schemes" / "s5_model_pso_elm_1khz.yaml"]
+    mine = write(tmp_path, "mine.yaml", "controller:\n  ros__parameters:\n    gains:\n"
+                 "      Lambda: [30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0]\n")
+    over = {"/**": {"run.duration": 5.0}, "planner": {"kind": "arns"}}
+    assert load_params([*files, mine], over).values["controller"]["gains.Lambda"] == [30.0] * 7
+    with pytest.raises(ConfigError, match=r"<command line>: controller.gains.Lambda has 4"):
+        load_params(files, {**over, "controller": {"gains.Lambda": [1.0] * 4}})
+
+
+def test_for_scheme_refuses_an_unknown_scheme_or_a_key_that_is_not_per_joint(tmp_path):
+    bad = write(tmp_path, "bad.yaml", "controller:\n  ros__parameters:\n    for_scheme:\n"
+                "      s9_magic:\n        gains:\n          K: [1.0]\n"
+                "      s4_pso_elm:\n        pso:\n          particles: 3\n")
+    with pytest.raises(ConfigError) as err:
+        load_params([DEFAULT, ROBOTS / "spatial7.yaml", bad])
+    text = str(err.value)
+    assert "bad.yaml: controller.for_scheme.s9_magic.gains.K: unknown scheme 's9_magic'" in text
+    assert "s5_model_pso_elm" in text  # the allowed names
+    assert "'pso.particles' is not a per-joint controller parameter" in text
+    assert "gains.Lambda" in text
 
 
 def test_a_uniform_default_follows_the_robots_joint_count(tmp_path):
@@ -144,3 +196,16 @@ def test_a_node_widens_its_own_parameters_for_a_urdf_robot_as_load_params_does()
     assert values["pd.kp"] == [1.0, 2.0]
     bad: list[str] = []
     assert apply_urdf({"robot.urdf": "nowhere.urdf"}, {}, set(), bad) is None and bad
+
+
+def test_bringups_overrides_file_is_nested_as_the_parameter_files_are():
+    """rcl (Jazzy) does not reliably let a dotted name in a later parameter file override the
+    same name written nested in earlier ones (two files with ``gains: {K: ...}``, then
+    ``gains.K: ...``, kept the first): bringup's overrides file (the command line's --set and
+    the values fitted to a URDF robot) nests its names; a name that collides stays dotted."""
+    from spacebot_ros.bringup.processes import nested
+
+    got = nested({"gains.K": [1.0], "gains.Lambda": [2.0], "torque_limit": [3.0],
+                  "robot.base": "planar", "robot.base.mass": 2.0})
+    assert got == {"gains": {"K": [1.0], "Lambda": [2.0]}, "torque_limit": [3.0],
+                   "robot": {"base": "planar"}, "robot.base.mass": 2.0}

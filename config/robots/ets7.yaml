@@ -2,7 +2,8 @@
 # the default scenario (docs/robots.md):
 #   spacebot-sim -p config/default.yaml -p config/robots/ets7.yaml --duration 5
 # What the URDF cannot hold lives here (initial state, payload, per-joint gains and limits);
-# every per-joint array has one entry per moving joint of the URDF (6).
+# every per-joint array has one entry per moving joint of the URDF (6); a preset written for
+# the paper's 4 joints takes this file's (below).
 /**:
   ros__parameters:
     robot:
@@ -46,3 +47,10 @@ controller:
       Lambda: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
     robust:
       E_max: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
+    # Presets written for the paper's 4-joint robot (config/schemes/*.yaml) take this file's
+    # per-joint values above (docs/robots.md, "Presets on a robot of your own"); S5 with the
+    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.7):
+    for_scheme:
+      s5_model_pso_elm:
+        gains:
+          Lambda: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]

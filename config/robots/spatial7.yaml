@@ -3,10 +3,11 @@
 #   spacebot-sim -p config/default.yaml -p config/robots/spatial7.yaml --duration 5
 # What the URDF cannot hold lives here (initial state, payload, per-joint gains and limits).
 # Every per-joint array has one entry per moving joint of the URDF (7); the loader refuses
-# any other length. The hold planner, ARNS in 3-D (planner.kind arns: nominal or payload
-# reading), the per-joint laws (pd, s0_pd..s4_pso_elm) and, in spacebot-sim only, S5
-# (config/schemes/s5_spatial_1khz.yaml) run a URDF robot; the open-loop RNS and ARNS's theta
-# reading need the paper's planar model (docs/robots.md).
+# any other length, except that a preset written for the paper's 4 joints takes this file's
+# (below). The hold planner, ARNS in 3-D (planner.kind arns: nominal or payload reading), the
+# per-joint laws (pd, s0_pd..s4_pso_elm) and S5 (config/schemes/s5_spatial_1khz.yaml, or any
+# S5 preset) run a URDF robot; the open-loop RNS and ARNS's theta reading need the paper's
+# planar model (docs/robots.md).
 /**:
   ros__parameters:
     robot:
@@ -52,3 +53,10 @@ controller:
       Lambda: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
     robust:
       E_max: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
+    # Presets written for the paper's 4-joint robot (config/schemes/*.yaml) take this file's
+    # per-joint values above (docs/robots.md, "Presets on a robot of your own"); S5 with the
+    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.7):
+    for_scheme:
+      s5_model_pso_elm:
+        gains:
+          Lambda: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]

@@ -79,6 +79,8 @@ def execute(run: Bringup) -> int:
     with tempfile.TemporaryDirectory(prefix="spacebot-bringup-") as tmp:
         try:
             run.say(f"parameter files: {files_read(params)}")
+            for note in params.notes:  # a preset's per-joint values fitted to a URDF robot
+                run.say(f"per-joint values: {note}")
             run.say(
                 f"scenario {params.shared['run.name']!r}, {run.mode}, "
                 f"{params.shared['run.duration']:g} s at dt = {params.shared['run.dt']:g} s;"

@@ -81,13 +81,39 @@ def node_command(name: str, files: Sequence[str], extra_file: str) -> list[str]:
     return cmd
 
 
+def nested(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted parameter names as the nested mappings our parameter files use: rcl (Jazzy)
+    does not reliably let a dotted name in a later file override the same name written nested
+    in earlier ones (``a: {b: 1}`` in two files, then ``a.b: 2``, kept 1). A name that would
+    collide with another (``robot.base`` beside ``robot.base.mass``) stays dotted."""
+    out: dict[str, Any] = {}
+    flat: dict[str, Any] = {}
+    for key in sorted(values):
+        parts = key.split(".")
+        node = out
+        ok = True
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                ok = False
+                break
+            node = child
+        if ok and parts[-1] not in node:
+            node[parts[-1]] = values[key]
+        else:
+            flat[key] = values[key]
+    out.update(flat)
+    return out
+
+
 def overrides_yaml(cfg: Config, extra: Mapping[str, Mapping[str, Any]]) -> str:
-    """The command line's overrides as one more ROS 2 parameter file (types preserved)."""
+    """The command line's overrides as one more ROS 2 parameter file (types preserved),
+    nested as the parameter files are (``nested``)."""
     doc: dict[str, Any] = {}
     for section in (SHARED, *NODES):
         values = {**cfg.overrides.get(section, {}), **extra.get(section, {})}
         if values:
-            doc[section] = {"ros__parameters": values}
+            doc[section] = {"ros__parameters": nested(values)}
     return yaml.safe_dump(doc, default_flow_style=None, sort_keys=True)
 
 

@@ -109,10 +109,15 @@ class Bringup:
                      # node reads the same file wherever it runs from
                      **({"robot.urdf": self.urdf} if self.urdf else {})}
         }
+        # a URDF robot's per-joint values the loader fitted (presets written for another
+        # joint count, docs/robots.md): the nodes read the files, so they get them here
+        for section, key in sorted(self.params.layers.fitted):
+            extra.setdefault(section, {})[key] = self.params.values[section][key]
         if bag_dir is not None:
-            extra["recorder"] = {"bag_dir": str(bag_dir), "run_info_file": str(info_file)}
+            extra.setdefault("recorder", {}).update(
+                {"bag_dir": str(bag_dir), "run_info_file": str(info_file)})
         if self.viewer:
-            extra["viewer"] = {"run_info_file": str(info_file)}
+            extra.setdefault("viewer", {})["run_info_file"] = str(info_file)
         overrides = workdir / "overrides.yaml"
         overrides.write_text(overrides_yaml(self.cfg, extra), encoding="utf-8")
         env = child_env(workdir)

@@ -8,7 +8,13 @@ import sys
 from typing import Any
 
 from spacebot_ros.params.graph_schema import GRAPH_PARAMS
-from spacebot_ros.params.loader import URDF_REPLACES, ConfigError, apply_urdf, check_value
+from spacebot_ros.params.loader import (
+    FOR_SCHEME,
+    URDF_REPLACES,
+    ConfigError,
+    apply_urdf,
+    check_value,
+)
 from spacebot_ros.params.schema import (
     BOOL,
     DOUBLE,
@@ -119,7 +125,7 @@ def declare_params(node: Any, section: str) -> dict[str, Any]:
                 f"joint, as many as {length_of} ({len(values[length_of])})"
             )
     for key in sorted(set(overrides) - set(specs) - _ROS_OWN_PARAMS):
-        if not key.startswith("qos_overrides."):
+        if not key.startswith(("qos_overrides.", FOR_SCHEME)):  # for_scheme: the loader's
             problems.append(f"{section}.{key}: unknown key for node {section!r}")
     if problems:
         raise ConfigError(problems)

@@ -71,6 +71,25 @@ _UniqueKeyLoader.add_constructor(
 )
 
 
+FOR_SCHEME = "for_scheme."
+"""controller.for_scheme.<scheme>.<per-joint key>: a robot file's per-joint value for one
+scheme (docs/robots.md, "Presets on a robot of your own")."""
+
+
+@dataclass
+class Layers:
+    """How the per-joint values were layered, for a URDF robot's presets (``_fit_per_joint``):
+    each per-joint key's values in the order files set them, and the robot file's
+    ``for_scheme`` values; ``seq`` numbers the sources (files, then overrides) in order."""
+
+    history: dict[tuple[str, str], list[tuple[int, str, Any]]] = field(default_factory=dict)
+    for_scheme: dict[tuple[str, str], tuple[int, str, Any]] = field(default_factory=dict)
+    seq: int = 0
+    # the keys _fit_per_joint put a value in place for (kept through ``with_overrides``):
+    # bringup hands their values in force to the nodes, which read the files themselves
+    fitted: set[tuple[str, str]] = field(default_factory=set)
+
+
 @dataclass
 class Params:
     """Validated parameters, defaults filled, per section; plus where each value came from."""
@@ -78,6 +97,9 @@ class Params:
     values: dict[str, dict[str, Any]]
     origin: dict[tuple[str, str], str] = field(default_factory=dict)
     files: dict[str, str] = field(default_factory=dict)  # path -> text, for run metadata
+    layers: Layers = field(default_factory=Layers)
+    # what the loader fitted to the robot (a preset's per-joint lists for another joint count)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def shared(self) -> dict[str, Any]:
@@ -96,12 +118,13 @@ class Params:
         problems: list[str] = []
         values = copy.deepcopy(self.values)
         origin = dict(self.origin)
+        layers = copy.deepcopy(self.layers)
         for section, entries in overrides.items():
-            _apply_section(source, section, entries, values, origin, problems)
-        _cross_check(values, origin, problems)
+            _apply_section(source, section, entries, values, origin, problems, layers)
+        notes = _cross_check(values, origin, problems, layers)
         if problems:
             raise ConfigError(problems)
-        return Params(values, origin, dict(self.files))
+        return Params(values, origin, dict(self.files), layers, [*self.notes, *notes])
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
@@ -132,6 +155,7 @@ def load_params(paths: Sequence[str | Path] = (),
     values = defaults()
     origin: dict[tuple[str, str], str] = {}
     files: dict[str, str] = {}
+    layers = Layers()
     for path in paths:
         name = str(path)
         doc = _read_yaml(Path(path), problems)
@@ -157,14 +181,15 @@ def load_params(paths: Sequence[str | Path] = (),
                 problems.append(f"{name}: {section}.{ROS_PARAMETERS} must be a mapping of "
                                 "parameter names to values")
                 continue
-            _apply_section(name, section, entries, values, origin, problems)
+            _apply_section(name, section, entries, values, origin, problems, layers)
     if overrides:
         for section, entries in overrides.items():
-            _apply_section("<command line>", section, entries, values, origin, problems)
-    _cross_check(values, origin, problems)
+            _apply_section("<command line>", section, entries, values, origin, problems,
+                           layers)
+    notes = _cross_check(values, origin, problems, layers)
     if problems:
         raise ConfigError(problems)
-    return Params(values, origin, files)
+    return Params(values, origin, files, layers, notes)
 
 
 def _read_yaml(path: Path, problems: list[str]) -> Mapping[str, Any] | None:
@@ -210,11 +235,16 @@ def _flatten(prefix: str, entries: Mapping[Any, Any], out: dict[str, Any]) -> No
 
 def _apply_section(name: str, section: str, entries: Mapping[str, Any],
                    values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
-                   problems: list[str]) -> None:
+                   problems: list[str], layers: Layers | None = None) -> None:
     flat: dict[str, Any] = {}
     _flatten("", entries, flat)
     specs = SCHEMA[section]
+    layers = layers if layers is not None else Layers()
+    layers.seq += 1
     for key, value in flat.items():
+        if section == "controller" and key.startswith(FOR_SCHEME):
+            _apply_for_scheme(name, key, value, problems, layers)
+            continue
         spec = specs.get(key)
         if spec is None:
             problems.append(f"{name}: {_where(section, key)}: {_unknown_hint(section, key)}")
@@ -226,6 +256,68 @@ def _apply_section(name: str, section: str, entries: Mapping[str, Any],
             continue
         values[section][key] = copy.deepcopy(value)
         origin[(section, key)] = name
+        if spec.length_of is not None:
+            layers.history.setdefault((section, key), []).append(
+                (layers.seq, name, copy.deepcopy(value)))
+
+
+def _apply_for_scheme(name: str, key: str, value: Any, problems: list[str],
+                      layers: Layers) -> None:
+    """``controller.for_scheme.<scheme>.<key>``: checked like ``<key>`` itself, kept aside
+    for ``_fit_per_joint``; only per-joint keys and known scheme names."""
+    scheme, _, inner = key[len(FOR_SCHEME):].partition(".")
+    spec = SCHEMA["controller"].get(inner)
+    schemes = sorted(set(plugins.BUILTINS["controller"]) | set(plugins.plugin_names("controller")))
+    if scheme not in schemes:
+        problems.append(f"{name}: controller.{key}: unknown scheme {scheme!r}; allowed: "
+                        + ", ".join(schemes))
+        return
+    if spec is None or spec.length_of is None:
+        per_joint = sorted(k for k, s in SCHEMA["controller"].items() if s.length_of)
+        problems.append(f"{name}: controller.{key}: {inner!r} is not a per-joint controller "
+                        "parameter; allowed: " + ", ".join(per_joint))
+        return
+    problem = check_value(spec, value)
+    if problem:
+        problems.append(f"{name}: controller.{key} = {value!r}: {problem}; allowed: "
+                        f"{spec.allowed()}")
+        return
+    layers.for_scheme[(scheme, inner)] = (layers.seq, name, copy.deepcopy(value))
+
+
+def _fit_per_joint(section: str, key: str, want: int, values: dict[str, dict[str, Any]],
+                   origin: dict[tuple[str, str], str], layers: Layers) -> str | None:
+    """A URDF robot's per-joint value when presets for another robot are layered on its file
+    (docs/robots.md, "Presets on a robot of your own"): the robot file's
+    ``for_scheme.<scheme>.<key>`` for the scheme that runs, unless a later source set ``key``
+    with one entry per joint; else, where the value in force has another length and came from
+    a file (a preset written for the built-in robot's four joints), the last value with one
+    entry per joint that an earlier file set. Replaces the value; returns a note saying so
+    (None: nothing replaced; a wrong length left is refused by the caller)."""
+    value = values[section][key]
+    src = origin.get((section, key), "<defaults>")
+    history = layers.history.get((section, key), [])
+    last_seq = history[-1][0] if history else 0
+    alt = None
+    if src == "<command line>" and len(value) != want:
+        return None  # what the user typed for this run: refused, never replaced
+    if section == "controller":
+        hit = layers.for_scheme.get((values["controller"]["scheme"], key))
+        if hit is not None and (len(value) != want or hit[0] >= last_seq):
+            alt = hit
+            label = f"{hit[1]}'s for_scheme.{values['controller']['scheme']}.{key}"
+    if alt is None and len(value) != want:
+        fits = [h for h in history if len(h[2]) == want]
+        if fits:
+            alt = fits[-1]
+            label = f"{alt[1]}'s {key}"
+    if alt is None or alt[2] == value:
+        return None
+    values[section][key] = copy.deepcopy(alt[2])
+    origin[(section, key)] = alt[1]
+    layers.fitted.add((section, key))
+    was = f"{src}'s {len(value)} values" if len(value) != want else f"{src}'s value"
+    return f"{_where(section, key)}: {label} ({want} joints) in place of {was}"
 
 
 def _where(section: str, key: str) -> str:
@@ -288,8 +380,11 @@ def check_value(spec: ParamSpec, value: Any) -> str | None:
 
 
 def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
-                 problems: list[str]) -> None:
-    """Relations between keys: array lengths, windows, capture inside the run."""
+                 problems: list[str], layers: Layers | None = None) -> list[str]:
+    """Relations between keys: array lengths, windows, capture inside the run. Returns the
+    notes of what was fitted to a URDF robot (``_fit_per_joint``)."""
+    layers = layers if layers is not None else Layers()
+    notes: list[str] = []
 
     def src(section: str, key: str) -> str:
         return origin.get((section, key), "<defaults>")
@@ -307,6 +402,10 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
             want = urdf_n if urdf else len(values[SHARED][spec.length_of])
             of = f"the joints of robot.urdf ({want})" if urdf else (
                 f"as many as {spec.length_of} ({want})")
+            if urdf:
+                note = _fit_per_joint(section, key, want, values, origin, layers)
+                if note:
+                    notes.append(note)
             value = values[section][key]
             if urdf and (section, key) not in origin and len(set(value)) == 1:
                 # a uniform default (a plugin's gains the robot's file cannot know about)
@@ -356,6 +455,7 @@ def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str]
             f"{src('plant', 'payload.capture_time')}: plant.payload.capture_time = "
             f"{plant['payload.capture_time']!r}: must fall inside the run; allowed: "
             f"[0, run.duration = {shared['run.duration']!r})")
+    return notes
 
 
 URDF_REPLACES = ("robot.links.", "robot.joint_names", "robot.base.")
