@@ -13,6 +13,13 @@ table, printed (signed mean omega0 beside the paper's signed Table 5, mean |omeg
 its Table 6) and written as JSON. Bags are opt-in (``--bags`` or ``--bag-root``: 37 MB per 40 s
 case plus the planner's IdentifierState per step for Fig. 7), and their total size is printed.
 Cases run in a process pool of at most 2.
+
+A URDF robot's parameter file among ``-p`` (config/robots/<name>.yaml, docs/robots.md) runs the
+cases that apply to it (:data:`URDF_CASES`: hold, Eq. (19) nominal and with the 3-D payload
+reading, and S5), with the stand-in on the robot's joint-space dynamics; the columns are then
+|omega0|'s mean and RMS and the base's attitude change (a rotation angle), and no paper values
+are shown. Its ``paper`` scenario is the robot file's own; ``capture`` needs the robot's capture
+file (``--capture-file``, e.g. config/robots/spatial7_capture_target.yaml).
 """
 
 from __future__ import annotations
@@ -106,11 +113,17 @@ CASES: tuple[Case, ...] = (
     ),
 )
 CASE_BY_NAME = {c.name: c for c in CASES}
+URDF_CASES = ("hold", "eq19_nominal", "payload_rls", "payload_forgetting", "payload_sw_rls",
+              "payload_s5")
+"""The cases a free-flyer URDF robot runs (the open-loop RNS and the theta reading are written
+for the paper's planar model; the loader refuses them for a URDF robot)."""
 
 
 # --------------------------------------------------------------------------- one run
-def s5_overrides(n_joints: int, torque_limit: float | None) -> dict[str, dict[str, Any]]:
-    """Controller section and S5 planner keys of :data:`S5_PRESET` (over default.yaml)."""
+def s5_overrides(n_joints: int, torque_limit: float | None,
+                 files: Sequence[str | Path] | None = None) -> dict[str, dict[str, Any]]:
+    """Controller section and S5 planner keys of :data:`S5_PRESET` (over default.yaml, or over
+    ``files``: a URDF robot's, whose per-joint values the preset's 4-joint lists give way to)."""
     from spacebot_ros.params import load_params
     from spacebot_ros.params.controller_schema import CONTROLLER_PARAMS
 
@@ -118,7 +131,8 @@ def s5_overrides(n_joints: int, torque_limit: float | None) -> dict[str, dict[st
     ).parents[2] / "config"
     # the preset names no planner (it takes config/planner_arns_payload.yaml's): without one
     # the S5 scheme is refused over the default's holding planner
-    s5 = load_params([cfg / "default.yaml", cfg / "planner_arns_payload.yaml", cfg / S5_PRESET])
+    base = list(files) if files else [cfg / "default.yaml"]
+    s5 = load_params([*base, cfg / "planner_arns_payload.yaml", cfg / S5_PRESET])
     ctrl = {k: s5.get("controller", k) for k in CONTROLLER_PARAMS}
     if torque_limit is not None:
         ctrl["torque_limit"] = [float(torque_limit)] * n_joints
@@ -140,7 +154,8 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
     sim = recording_simulator(params, planner, controller, job["diag_every"])
     result = sim.run(job["bag_root"])
     m = result.metrics
-    om = m["omega0_deg_s"]
+    urdf = params.shared["robot.urdf"] or None
+    om = m["omega0_norm_deg_s" if urdf else "omega0_deg_s"]  # a URDF robot's: |omega0| in 3-D
     return {
         "scenario": job["scenario"],
         "case": job["case"],
@@ -155,7 +170,8 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
         "omega0_rms_deg_s": om["rms"][0],
         "omega0_mean_deg_s": om["mean"][0],
         "omega0_max_abs_deg_s": om["max_abs"][0],
-        "alpha_drift_deg": m["alpha_drift_deg"],
+        "alpha_drift_deg": m["attitude_change_deg" if urdf else "alpha_drift_deg"],
+        "robot": urdf,
         "tracking_rms_deg": m["tracking_error_deg"]["rms"],
         "saturated_joint_steps": m["saturated_joint_steps"],
         "momentum_drift": result.momentum_drift,
@@ -245,6 +261,12 @@ def format_table(rows: list[dict[str, Any]], scenarios: Sequence[str]) -> str:
                 )
         lines.append(line)
     lines.append("-" * len(head2))
+    robot = next((r["robot"] for r in rows if r.get("robot")), None)
+    if robot:
+        lines.append(f"robot {robot}: w0 is |omega0| (deg/s: mean, mean, RMS), 'drift' the "
+                     "base's attitude change over the run (a rotation angle, deg); the paper's "
+                     "Tables 5-6 are for its planar robot: no paper values")
+        return "\n".join(lines)
     lines.append(
         "units: deg/s for omega0 (signed mean as the paper's Table 5, mean |.|, and "
         "root-mean-square as its Table 6), deg for the base attitude drift alpha(end) - alpha(0)"
@@ -384,6 +406,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: --jobs must be 1..{MAX_JOBS}", file=sys.stderr)
         return 2
     names = list(CASE_BY_NAME) if not args.cases else [s.strip() for s in args.cases.split(",")]
+    try:
+        urdf = scenario_params(args, "paper").shared["robot.urdf"]
+    except ConfigError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return 2
+    if urdf and not args.cases:
+        names = list(URDF_CASES)
     unknown = [n for n in names if n not in CASE_BY_NAME]
     if unknown:
         print(
@@ -400,6 +429,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(format_identifiability(identifiability(params, args.window, args.torque_limit)))
         return 0
     scenarios = list(SCENARIOS) if args.scenario == "both" else [args.scenario]
+    if urdf and not args.capture_file:
+        if args.scenario == "capture":
+            print(f"{PROG}: --scenario capture with a URDF robot ({urdf}) needs the robot's "
+                  "capture file; allowed: --capture-file FILE, e.g. "
+                  "config/robots/spatial7_capture_target.yaml", file=sys.stderr)
+            return 2
+        scenarios = ["paper"]  # config/scenario_capture.yaml is the planar robot's
     extra: dict[str, Any] = {}
     if args.window is not None:
         extra["identifier.window"] = args.window
@@ -416,12 +452,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for scenario in scenarios:
             base = scenario_params(args, scenario)
-            n = len(base.shared["robot.links.mass"])
+            n = len(base.shared["robot.joint_names"])
             for name in names:
                 case = CASE_BY_NAME[name]
                 over = case_overrides(scenario, case, extra, args.torque_limit, n)
                 if case.tracker == "s5":
-                    s5 = s5_overrides(n, args.torque_limit)
+                    s5 = s5_overrides(n, args.torque_limit,
+                                      list(args.params) if urdf else None)
                     over["controller"] = s5["controller"]
                     over["planner"] = {**over["planner"], **s5["planner"], **extra}
                 params = base.with_overrides(over)

@@ -46,7 +46,17 @@ class ComputedTorqueController:
         kp: float | None = None,
         kd: float | None = None,
     ) -> None:
-        self.model = RobotModel(RobotParams.from_params(params))
+        # the planar model (built-in robot) or a free-flyer URDF robot's joint-space dynamics
+        # (its six base rows eliminated, no payload: dynamics/spatial_joint.py)
+        self.spatial = bool(params.get("robot.urdf"))
+        if self.spatial:
+            from spacebot_ros.dynamics.spatial_joint import SpatialJointDynamics
+            from spacebot_ros.dynamics.urdf_robot import load_robot
+
+            self.spatial_dyn = SpatialJointDynamics(
+                load_robot(params["robot.urdf"], params["robot.base"]))
+        else:
+            self.model = RobotModel(RobotParams.from_params(params))
         self.kp = float(omega_n) ** 2 if kp is None else float(kp)
         self.kd = 2.0 * float(zeta) * float(omega_n) if kd is None else float(kd)
         self.use_qdd_d = bool(use_qdd_d)
@@ -64,13 +74,16 @@ class ComputedTorqueController:
         return m_star, c_star
 
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
-        q = np.concatenate((meas.base_pose, meas.theta))
-        v = np.concatenate((meas.base_twist, meas.theta_dot))
         e = meas.theta - ref.q_d
         ed = meas.theta_dot - ref.qd_d
         acc = -self.kp * e - self.kd * ed
         if self.use_qdd_d:
             acc = acc + ref.qdd_d
-        m_star, c_star = self.joint_dynamics(q, v)
+        if self.spatial:
+            m_star, c_star = self.spatial_dyn(*self.spatial_dyn.robot.measured_state(meas))
+        else:
+            m_star, c_star = self.joint_dynamics(np.concatenate((meas.base_pose, meas.theta)),
+                                                 np.concatenate((meas.base_twist,
+                                                                 meas.theta_dot)))
         tau, sat = saturate(m_star @ acc + c_star, self.limit)
         return ControlOutput(tau, sat, {"e": e})
