@@ -25,7 +25,7 @@ import numpy as np
 import yaml
 
 from spacebot_ros.dynamics.spatial_map import body_from_pi, inertia_matrix, pi_from_body
-from spacebot_ros.dynamics.urdf_plant import rotation_angle
+from spacebot_ros.dynamics.urdf_plant import payload_inertia_cm, rotation_angle
 from spacebot_ros.params import load_params
 from spacebot_ros.planning.spatial_arns import SpatialArnsPlanner
 from spacebot_ros.sim.simulator import Simulator
@@ -131,7 +131,7 @@ def main() -> None:
     if rec.rows:
         plant = params.values["plant"]
         truth = pi_from_body(plant["payload.mass"], plant["payload.com"],
-                             np.diag(plant["payload.inertia_xyz"]))
+                             payload_inertia_cm(plant))
         out["identification"] = identification_errors(rec.rows, truth, args.id_from)
         out["identified_steps"] = rec.planner.identified_steps
     print(json.dumps(out, indent=1, default=float))

@@ -32,6 +32,12 @@ planner:
     kind: hold
     # ARNS's null-space drift (rad/s per joint): 1 rad/s saturates the joints of this arm
     xi_dot: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
+    # ARNS's command within this arm's budget (docs/method.md §7.5), whichever planner preset
+    # is layered on top: joint rates within the URDF's velocity limits, and a change of rate
+    # whose torque through M* stays within 30 % of the URDF's effort limits
+    bound:
+      velocity: 1.0
+      effort: 0.3
 
 controller:
   ros__parameters:
@@ -49,8 +55,9 @@ controller:
       E_max: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
     # Presets written for the paper's 4-joint robot (config/schemes/*.yaml) take this file's
     # per-joint values above (docs/robots.md, "Presets on a robot of your own"); S5 with the
-    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.7):
+    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.8: 80
+    # here, where 40 left j4 and j6 at 0.014 and 0.018 deg RMS on the capture case):
     for_scheme:
       s5_model_pso_elm:
         gains:
-          Lambda: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+          Lambda: [80.0, 80.0, 80.0, 80.0, 80.0, 80.0]

@@ -38,6 +38,12 @@ planner:
     kind: hold
     # ARNS's null-space drift (rad/s per joint): 1 rad/s saturates the joints of this arm
     xi_dot: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
+    # ARNS's command within this arm's budget (docs/method.md §7.5), whichever planner preset
+    # is layered on top: joint rates within the URDF's velocity limits, and a change of rate
+    # whose torque through M* stays within 30 % of the URDF's effort limits
+    bound:
+      velocity: 1.0
+      effort: 0.3
 
 controller:
   ros__parameters:

@@ -6,10 +6,10 @@ robot read from its URDF, so the loop, the recording and the metrics need no sec
 
 - the joint disturbance is the same ``JointDisturbance`` (Section 6), one draw per joint;
 - the payload (``payload.mode``): ``attached`` fixes ``payload.mass`` at ``payload.com`` in
-  the tip link's frame with principal moments ``payload.inertia_xyz`` along its axes
-  (``SpatialPlant.attach``); ``capture`` merges the same body, moving with ``payload.twist6``,
-  at ``payload.capture_time`` in a momentum-conserving plastic impact
-  (``SpatialPlant.capture``); ``none``: no payload;
+  the tip link's frame with principal moments ``payload.inertia_xyz`` along its principal axes,
+  turned by ``payload.rpy`` from the tip link's (``SpatialPlant.attach``); ``capture`` merges
+  the same body, moving with ``payload.twist6``, at ``payload.capture_time`` in a
+  momentum-conserving plastic impact (``SpatialPlant.capture``); ``none``: no payload;
 - readings (``Measurement``): joint angles and rates, the root frame's pose (position +
   quaternion) and its twist in world-aligned axes (``UrdfRobot.base_twist``). Sensor noise
   (``noise.*``) perturbs the joint readings, the base position and the base twist; the
@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from spacebot_ros.description import rpy_matrix
 from spacebot_ros.dynamics.plant import JointDisturbance, Measurement, PlantState
 from spacebot_ros.dynamics.spatial_plant import (
     FreeObject,
@@ -55,6 +56,14 @@ def rotation_angle(quat_a: np.ndarray, quat_b: np.ndarray) -> float:
     return 2.0 * float(np.arctan2(np.linalg.norm(c[:3]), abs(c[3])))
 
 
+
+def payload_inertia_cm(params: Mapping[str, Any]) -> np.ndarray:
+    """The payload's inertia about its CoM in the tip link's frame: R diag(inertia_xyz) R^T,
+    R the URDF roll-pitch-yaw ``payload.rpy`` of its principal axes (zeros: along the link's)."""
+    rot = rpy_matrix(params.get("payload.rpy", (0.0, 0.0, 0.0)))
+    return rot @ np.diag(np.asarray(params["payload.inertia_xyz"], float)) @ rot.T
+
+
 class UrdfPlant:
     """True free-floating URDF robot: ``step(tau)`` advances one control step (module doc)."""
 
@@ -70,7 +79,7 @@ class UrdfPlant:
         self.payload_mode = params["payload.mode"]
         self.payload_mass = float(params["payload.mass"])
         self.payload_com = np.asarray(params["payload.com"], float)
-        self.payload_inertia = np.diag(np.asarray(params["payload.inertia_xyz"], float))
+        self.payload_inertia = payload_inertia_cm(params)
         self.payload_twist = np.asarray(params["payload.twist6"], float)
         self.capture_step: int | None = None
         self.capture_point: np.ndarray | None = None

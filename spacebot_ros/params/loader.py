@@ -548,7 +548,7 @@ def _check_urdf(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str],
 
 URDF_ONLY = ((SHARED, "initial.base_pose6"), (SHARED, "initial.base_twist6"),
              ("plant", "payload.com"), ("plant", "payload.inertia_xyz"),
-             ("plant", "payload.twist6"))
+             ("plant", "payload.rpy"), ("plant", "payload.twist6"))
 """Keys of a URDF robot's base and payload that the built-in model's keys replace for a planar
 URDF of the paper's form (``_read_table``)."""
 

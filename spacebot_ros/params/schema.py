@@ -135,6 +135,9 @@ PLANT_PARAMS: dict[str, ParamSpec] = {
     "payload.inertia_xyz": _da([0.1, 0.1, 0.1], "URDF robot: payload principal moments about "
                                "its CoM, along the tip link's axes (kg m^2)", 0.0, MASS_MAX, True,
                                length=3),
+    "payload.rpy": _da([0.0, 0.0, 0.0], "URDF robot: the orientation of the payload's principal "
+                       "axes in the tip link's frame, URDF roll-pitch-yaw (rad): its inertia "
+                       "about the CoM is R diag(inertia_xyz) R^T", -10.0, 10.0, length=3),
     "payload.twist6": _da([0.0] * 6, "URDF robot, capture: the free payload's CoM velocity "
                           "(m/s) and angular velocity (rad/s) before the capture, world axes",
                           -100.0, 100.0, length=6),

@@ -36,6 +36,12 @@ PAYLOAD_SHAPE = re.compile(r"^p:plant:payload\.(?!mode$)")
 NONE_BIN = "0 (none)"
 UNIT = re.compile(r"^[A-Za-z]{1,3}(?:[ /*^.]+[A-Za-z0-9^]{1,3})*$")
 SEED = re.compile(r"seed$")  # random-number seeds: in the tables, not in the figures
+# a URDF robot's 3-D payload axes (sweep/vector_draws.py), drawn by one number each: the CoM's
+# distance from the tip frame's origin and the largest principal moment; the orientation of
+# the principal axes has no trend to see (like a seed)
+VECTOR_SUMMARY = {"p:plant:payload.com": ("|payload.com|", "m", np.linalg.norm),
+                  "p:plant:payload.inertia_xyz": ("max payload.inertia_xyz", "kg m^2", max)}
+NO_FIGURE = re.compile(r"seed$|^p:plant:payload\.rpy$")
 
 
 def _good(value: Any) -> bool:
@@ -55,13 +61,14 @@ def axis_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def figure_axes(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """The axes drawn: every swept one but random-number seeds (no trend to see there)."""
-    return [c for c in axis_columns(rows) if not SEED.search(c)] or ["index"]
+    """The axes drawn: every swept one but random-number seeds and a payload's orientation
+    (no trend to see there)."""
+    return [c for c in axis_columns(rows) if not NO_FIGURE.search(c)] or ["index"]
 
 
 def categorical(rows: Sequence[dict[str, Any]], col: str) -> bool:
     """An axis whose values are not all numbers (a choice of strings or of lists)."""
-    vals = [r.get(col) for r in rows if r.get(col) is not None]
+    vals = [axis_value(r, col) for r in rows if axis_value(r, col) is not None]
     return bool(vals) and not all(_good(v) for v in vals)
 
 
@@ -69,7 +76,12 @@ def axis_value(row: dict[str, Any], col: str) -> Any:
     """The row's value on an axis; None where it means nothing (shape without a payload)."""
     if PAYLOAD_SHAPE.match(col) and row.get(PAYLOAD_MASS) == 0.0:
         return None
-    return row.get(col)
+    value = row.get(col)
+    if col in VECTOR_SUMMARY:
+        vec = json.loads(value) if isinstance(value, str) else value  # the table holds JSON
+        if isinstance(vec, list) and vec and all(map(_good, vec)):
+            return float(VECTOR_SUMMARY[col][2](np.asarray(vec, float)))
+    return value
 
 
 def _unit(key: str) -> str:
@@ -87,6 +99,9 @@ def _unit(key: str) -> str:
 def axis_label(col: str) -> str:
     if col == PAYLOAD_MASS:
         return "payload mass (kg; 0 = no payload)"
+    if col in VECTOR_SUMMARY:
+        name, unit, _ = VECTOR_SUMMARY[col]
+        return f"{name} ({unit})"
     key = col.removeprefix("p:")
     unit = _unit(key)
     return key + (f" ({unit})" if unit else "")
@@ -290,7 +305,8 @@ def _case_text(r: dict[str, Any], axes: Sequence[str]) -> str:
     parts = []
     for a in axes:
         v = axis_value(r, a)
-        name = "mass" if a == PAYLOAD_MASS else a.removeprefix("p:").split(":", 1)[-1]
+        name = "mass" if a == PAYLOAD_MASS else VECTOR_SUMMARY[a][0] if a in VECTOR_SUMMARY \
+            else a.removeprefix("p:").split(":", 1)[-1]
         if isinstance(v, int) and not isinstance(v, bool):
             parts.append(f"{name}={v}")
         elif _good(v):

@@ -52,10 +52,13 @@ import yaml
 
 from spacebot_ros.params import ConfigError, Params, load_params
 from spacebot_ros.params.schema import DOUBLE, INTEGER, SCHEMA, SHARED
+from spacebot_ros.params.spec import DOUBLE_ARRAY
 from spacebot_ros.paths import share_dir
+from spacebot_ros.sweep import vector_draws
+from spacebot_ros.sweep.vector_draws import VECTOR_KINDS
 
 GRID_KINDS = ("values", "linspace")
-DRAW_KINDS = ("uniform", "normal", "choice")
+DRAW_KINDS = ("uniform", "normal", "choice", *VECTOR_KINDS)
 TOP_KEYS = ("name", "base", "set", "presets", "grid", "monte_carlo")
 MC_KEYS = ("samples", "seed", "axes")
 AXIS_OPTIONS = ("relative", "weights")
@@ -187,7 +190,8 @@ class _Axis:
             return
         # True: x the preset's value; "section:key": x that axis' value in the same case
         self.relative: bool | str = rel
-        if self.relative and self.spec.type != DOUBLE:
+        vector = self.kind in VECTOR_KINDS and self.spec.type == DOUBLE_ARRAY
+        if self.relative and self.spec.type != DOUBLE and not vector:
             problems.append(f"{self.where}: relative needs a floating-point key; "
                             f"{key!r} is {self.spec.allowed()}")
             return
@@ -217,6 +221,8 @@ class _Axis:
                                 f"got {self.arg!r}")
                 return False
             return True
+        if self.kind in VECTOR_KINDS:
+            return self._check_vector(problems)
         n = 3 if self.kind == "linspace" else 2
         pair = _number_pair(f"{self.where}.{self.kind}", self.arg, problems, n)
         if pair is None:
@@ -231,6 +237,29 @@ class _Axis:
             return False
         if self.kind == "uniform" and not pair[0] <= pair[1]:
             problems.append(f"{self.where}.uniform: [low, high] needs low <= high")
+            return False
+        self.arg = pair
+        return True
+
+    def _check_vector(self, problems: list[str]) -> bool:
+        """shell / box / rotation (sweep/vector_draws.py): a 3-vector key; [low, high] with
+        0 <= low <= high (box: 0 < low), rotation: ``uniform``."""
+        if self.spec.type != DOUBLE_ARRAY or self.spec.length != 3:
+            problems.append(f"{self.where}.{self.kind}: draws a 3-vector; {self.key!r} is "
+                            f"{self.spec.allowed()}")
+            return False
+        if self.kind == "rotation":
+            if self.arg != "uniform":
+                problems.append(f"{self.where}.rotation = {self.arg!r}; allowed: uniform")
+                return False
+            return True
+        pair = _number_pair(f"{self.where}.{self.kind}", self.arg, problems, 2)
+        if pair is None:
+            return False
+        if not (0.0 <= pair[0] <= pair[1]) or (self.kind == "box" and pair[0] <= 0.0):
+            problems.append(f"{self.where}.{self.kind}: [low, high] needs "
+                            f"{'0 < low' if self.kind == 'box' else '0 <= low'} <= high, "
+                            f"got {self.arg!r}")
             return False
         self.arg = pair
         return True
@@ -259,6 +288,10 @@ class _Axis:
                 pick = min(int(np.searchsorted(np.cumsum(self.weights), rng.uniform(),
                                                side="right")), len(self.arg) - 1)
             return self._typed(copy.deepcopy(self.arg[pick]))
+        if self.kind == "rotation":
+            return vector_draws.rotation(rng)
+        if self.kind in VECTOR_KINDS:
+            return getattr(vector_draws, self.kind)(rng, *self.arg)
         a, b = self.arg
         if self.spec.type == INTEGER:  # inclusive integer draws
             return int(rng.integers(int(a), int(b) + 1))
@@ -392,6 +425,15 @@ def _merge(*layers: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]
     return out
 
 
+def _scaled(factor: Any, value: Any) -> Any:
+    """``relative``: value x factor, element by element for a vector (a box's moments per unit
+    mass x the mass; a vector x the preset's vector)."""
+    if isinstance(value, list):
+        f = factor if isinstance(factor, list) else [factor] * len(value)
+        return [float(a) * float(b) for a, b in zip(f, value, strict=True)]
+    return float(factor) * value
+
+
 def _expand(name, base_files, fixed, presets, grid, draws, samples, seed) -> list[Case]:
     """Every case, validated; all problems of all cases are collected before raising.
 
@@ -420,11 +462,11 @@ def _expand(name, base_files, fixed, presets, grid, draws, samples, seed) -> lis
                 pairs = [*zip(grid, point, strict=True), *zip(draws, sample, strict=True)]
                 for axis, value in pairs:
                     if axis.relative is True:
-                        value = float(bases[preset].values[axis.section][axis.name]) * value
+                        value = _scaled(bases[preset].values[axis.section][axis.name], value)
                     axes[axis.key] = value
                 for axis, value in pairs:  # x another axis' value in this case
                     if isinstance(axis.relative, str):
-                        axes[axis.key] = float(axes[axis.relative]) * value
+                        axes[axis.key] = _scaled(float(axes[axis.relative]), value)
                 for axis, _ in pairs:
                     over.setdefault(axis.section, {})[axis.name] = axes[axis.key]
                 over = _merge(fixed, preset_set, over)
