@@ -465,8 +465,8 @@ URDF_SCHEMES = ("pd", "s0_pd", "s1_rbf", "s2_elm", "s3_robust_elm", "s4_pso_elm"
                 "s5_model_pso_elm")
 URDF_PLANNERS = ("hold", "arns")
 """What runs a general URDF robot: the per-joint laws (S1-S4 read only the nominal M_ii), S5 on
-the spatial joint-space dynamics (a free-flyer base; the ten payload parameters reach it in the
-in-process simulator only: the node graph's preflight refuses it, bringup/preflight.py), the
+the spatial joint-space dynamics (a free-flyer base; the ten payload parameters reach it in
+process and, over PayloadEstimate / loop_reference, in the node graph), the
 hold planner and ARNS in its 3-D form (``planning.spatial_arns``: a free-flyer base, the
 ``nominal`` or ``payload`` reading). The open-loop RNS, ARNS's ``theta`` reading and the
 continuous coupling are written for the paper's planar model; they run the built-in robot and
