@@ -52,7 +52,7 @@ def runs(tmp_path_factory):
 
     over = {"/**": {"run.duration": DURATION}}
     params = load_params([CONFIG, ROBOT, ARNS, S5], over)
-    assert params.values["controller"]["gains.Lambda"] == [40.0] * 7  # spatial7's for_scheme
+    assert params.values["controller"]["gains.Lambda"] == [80.0] * 7  # spatial7's for_scheme
     sim = Simulator(params)
     assert sim.controller.spatial
     planner = sim.planner

@@ -65,7 +65,7 @@ def test_a_preset_for_the_papers_robot_takes_the_robot_files_per_joint_values():
     assert ctrl["scheme"] == "s5_model_pso_elm" and ctrl["adaptive.hidden_nodes"] == 60
     for key in ("gains.K", "robust.E_max", "torque_limit"):
         assert ctrl[key] == robot.values["controller"][key]
-    assert ctrl["gains.Lambda"] == [40.0] * 7
+    assert ctrl["gains.Lambda"] == [80.0] * 7
     notes = "\n".join(p.notes)
     assert "controller.gains.Lambda: " in notes and "for_scheme.s5_model_pso_elm" in notes
     assert "s5_model_pso_elm_1khz.yaml's 4 values" in notes

@@ -61,8 +61,9 @@ controller:
       E_max: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
     # Presets written for the paper's 4-joint robot (config/schemes/*.yaml) take this file's
     # per-joint values above (docs/robots.md, "Presets on a robot of your own"); S5 with the
-    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.7):
+    # model in the loop wants a larger Lambda than the per-joint laws' (docs/method.md §7.7, §7.10:
+    # 80 here; 40 left the wrist at 0.0050 deg on the capture case and 0.036 deg with a light object):
     for_scheme:
       s5_model_pso_elm:
         gains:
-          Lambda: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+          Lambda: [80.0, 80.0, 80.0, 80.0, 80.0, 80.0, 80.0]

@@ -8,10 +8,11 @@
 #       -p config/robots/spatial7_capture_target.yaml -p config/planner_arns_spatial.yaml \
 #       -p config/schemes/s5_spatial_1khz.yaml --duration 40
 # No per-joint values here: K, Lambda, E_max and the torque limits are the robot file's, Lambda
-# its for_scheme.s5_model_pso_elm value (40 on spatial7 and ETS-VII, against S4's 2). With the
+# its for_scheme.s5_model_pso_elm value (80 on spatial7 and ETS-VII, against S4's 2). With the
 # model in the loop the error poles are -K and -Lambda on every joint alike (no M_ii in them),
 # and the wrist (spatial7's j7, 0.053 kg m^2) keeps its residual 1/Lambda smaller: 2.5 s of the
-# capture case gave j7 0.28 / 0.0096 / 0.0056 deg RMS at Lambda 2 / 20 / 40 (K 250); K 400
+# capture case gave j7 0.28 / 0.0096 / 0.0056 deg RMS at Lambda 2 / 20 / 40 (K 250), 40 s of it
+# 0.0050 / 0.0026 deg at 40 / 80 (docs/method.md §7.10); K 400
 # saturates more, no better.
 /**:
   ros__parameters:
