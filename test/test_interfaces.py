@@ -384,16 +384,20 @@ def test_recorder_only_messages_encode_to_what_rosbags_reads_back(typestore: Any
 
     com, i_cm = np.array([0.1, -0.05, 0.3]), np.array([[4.7, 0.1, 0.0], [0.1, 5.88, -0.2],
                                                       [0.0, -0.2, 3.06]])
+    from spacebot_ros.planning.spatial_arns import SpatialArnsPlanner
+
     pi = pi_from_body(70.5, com, i_cm)
-    est = typestore.deserialize_cdr(encode.payload_estimate(4, {
-        "mass": pi[0], "first_moment": pi[1:3], "inertia": pi[9], "valid": True,
-        "trace_pn": 1.0, "pi10": pi}), "spacebot_msgs/msg/PayloadEstimate")
+    full = {"mass": pi[0], "first_moment": pi[1:3], "inertia": pi[9], "valid": True,
+            "trace_pn": 1.0, "pi10": pi}
+    est = typestore.deserialize_cdr(encode.payload_estimate(
+        4, {**full, **SpatialArnsPlanner.payload_body(full)}),
+        "spacebot_msgs/msg/PayloadEstimate")
     assert est.parameters.tolist() == pi.tolist() and est.inertia == pi[9]
     assert np.allclose(est.com, com, atol=1e-14)
     assert np.allclose(est.inertia_cm.reshape(3, 3), i_cm, atol=1e-12)
-    unphysical = typestore.deserialize_cdr(encode.payload_estimate(5, {
-        "mass": -1.0, "first_moment": pi[1:3], "inertia": pi[9], "valid": False,
-        "trace_pn": 1.0, "pi10": np.r_[-1.0, pi[1:]]}), "spacebot_msgs/msg/PayloadEstimate")
+    bad = {**full, "mass": -1.0, "valid": False, "pi10": np.r_[-1.0, pi[1:]]}
+    unphysical = typestore.deserialize_cdr(encode.payload_estimate(
+        5, {**bad, **SpatialArnsPlanner.payload_body(bad)}), "spacebot_msgs/msg/PayloadEstimate")
     assert unphysical.parameters.size == 10 and unphysical.com.size == 0
 
 

@@ -499,23 +499,17 @@ def pso_state(t_ns: int, d: Mapping[str, Any]) -> bytes:
 
 def payload_estimate(t_ns: int, est: Mapping[str, Any] | None) -> bytes:
     """spacebot_msgs/PayloadEstimate from a planner's ``payload_estimate()`` (None: invalid,
-    zeros). A URDF robot's planner adds ``pi10``: the message's ``parameters``, and the CoM and
-    I_cm they give (``spatial_map.body_from_pi``; empty unless m > 0)."""
+    zeros). A URDF robot's planner adds ``pi10``, the message's ``parameters``, and the caller
+    ``com`` / ``inertia_cm`` (``SpatialArnsPlanner.payload_body``: this layer knows no
+    dynamics); absent keys are empty arrays."""
     cls = _T["spacebot_msgs/msg/PayloadEstimate"]
     empty = np.zeros(0)
     if est is None:
         msg = cls(header=header(t_ns), mass=0.0, first_moment=np.zeros(2), inertia=0.0,
                   valid=False, trace_pn=0.0, parameters=empty, com=empty, inertia_cm=empty)
     else:
-        pi10 = est.get("pi10")
-        params, com, i_cm = empty, empty, empty
-        if pi10 is not None:
-            params = _f64(pi10)
-            if params[0] > 0.0 and np.all(np.isfinite(params)):
-                from spacebot_ros.dynamics.spatial_map import body_from_pi  # Pinocchio
-
-                _m, c, i = body_from_pi(params)
-                com, i_cm = _f64(c), _f64(i.ravel())
+        params, com, i_cm = (empty if est.get(k) is None else _f64(est[k])
+                             for k in ("pi10", "com", "inertia_cm"))
         msg = cls(header=header(t_ns), mass=float(est["mass"]),
                   first_moment=_f64(est["first_moment"]), inertia=float(est["inertia"]),
                   valid=bool(est["valid"]), trace_pn=float(est["trace_pn"]),

@@ -55,6 +55,8 @@ class PlannerNode(GraphNode):
         # every step from a planner that offers it (arns): an S5 controller pairs it with the
         # state in lockstep. Others publish none (no load on runs that do not use it).
         self.estimate = getattr(self.planner, "payload_estimate", None)
+        # a URDF robot's planner: the CoM and I_cm of its ten parameters, for the recording
+        self.payload_body = getattr(self.planner, "payload_body", None)
         self.est_pub = ctx.publisher("payload_estimate", PayloadEstimate)
         self.diag_pub = ctx.publisher("diagnostics", diagnostics.diagnostics_type(), expect=False)
         self.state = PlantStateInput(
@@ -135,8 +137,10 @@ class PlannerNode(GraphNode):
                 self.batch.record("reference", step_ns,
                                   self.codecs.reference.encode(step_ns, step_values))
             if self.estimate is not None and self.batch.wants("payload_estimate"):
+                body = {} if self.payload_body is None or est is None else \
+                    self.payload_body(est)
                 self.batch.record("payload_estimate", step_ns,
-                                  encode.payload_estimate(step_ns, est))
+                                  encode.payload_estimate(step_ns, est and {**est, **body}))
         self.last_served = max(self.last_served, end - 1)
 
     def flush(self) -> None:

@@ -35,7 +35,11 @@ from typing import Any
 import numpy as np
 
 from spacebot_ros.dynamics.plant import Measurement
-from spacebot_ros.dynamics.spatial_map import SpatialMomentumMap, physically_consistent
+from spacebot_ros.dynamics.spatial_map import (
+    SpatialMomentumMap,
+    body_from_pi,
+    physically_consistent,
+)
 from spacebot_ros.dynamics.urdf_plant import initial_state
 from spacebot_ros.dynamics.urdf_robot import UrdfRobot
 from spacebot_ros.identification.spatial_payload import SpatialPayloadIdentifier
@@ -214,6 +218,18 @@ class SpatialArnsPlanner:
         return {"t": self._last_t, "mass": float(pi[0]), "first_moment": pi[1:3].copy(),
                 "inertia": float(pi[9]), "valid": bool(self._valid),
                 "trace_pn": float(ident.trace_pn), "pi10": np.array(pi, float)}
+
+    @staticmethod
+    def payload_body(est: Mapping[str, Any] | None) -> dict[str, Any]:
+        """PayloadEstimate's ``com`` and ``inertia_cm`` (3 x 3, row-major) from an estimate's
+        ten parameters (``body_from_pi``); empty where m <= 0 or there is no estimate. The
+        planner node adds them to what it records; the loop does not need them, so the
+        in-process step does not pay for them."""
+        pi = None if est is None else est.get("pi10")
+        if pi is None or not pi[0] > 0.0 or not np.all(np.isfinite(pi)):
+            return {"com": None, "inertia_cm": None}
+        _m, com, i_cm = body_from_pi(pi)
+        return {"com": com, "inertia_cm": i_cm.ravel()}
 
     def diagnostics(self) -> dict[str, Any]:
         """The fields of spacebot_msgs/IdentifierState for the latest step.
