@@ -235,11 +235,10 @@ def _flatten(prefix: str, entries: Mapping[Any, Any], out: dict[str, Any]) -> No
 
 def _apply_section(name: str, section: str, entries: Mapping[str, Any],
                    values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
-                   problems: list[str], layers: Layers | None = None) -> None:
+                   problems: list[str], layers: Layers) -> None:
     flat: dict[str, Any] = {}
     _flatten("", entries, flat)
     specs = SCHEMA[section]
-    layers = layers if layers is not None else Layers()
     layers.seq += 1
     for key, value in flat.items():
         if section == "controller" and key.startswith(FOR_SCHEME):
@@ -267,10 +266,10 @@ def _apply_for_scheme(name: str, key: str, value: Any, problems: list[str],
     for ``_fit_per_joint``; only per-joint keys and known scheme names."""
     scheme, _, inner = key[len(FOR_SCHEME):].partition(".")
     spec = SCHEMA["controller"].get(inner)
-    schemes = sorted(set(plugins.BUILTINS["controller"]) | set(plugins.plugin_names("controller")))
-    if scheme not in schemes:
+    selector = SCHEMA["controller"][plugins.SELECTORS["controller"]]  # built-ins and plugins
+    if check_value(selector, scheme):
         problems.append(f"{name}: controller.{key}: unknown scheme {scheme!r}; allowed: "
-                        + ", ".join(schemes))
+                        + selector.allowed())
         return
     if spec is None or spec.length_of is None:
         per_joint = sorted(k for k, s in SCHEMA["controller"].items() if s.length_of)
@@ -380,10 +379,9 @@ def check_value(spec: ParamSpec, value: Any) -> str | None:
 
 
 def _cross_check(values: dict[str, dict[str, Any]], origin: dict[tuple[str, str], str],
-                 problems: list[str], layers: Layers | None = None) -> list[str]:
+                 problems: list[str], layers: Layers) -> list[str]:
     """Relations between keys: array lengths, windows, capture inside the run. Returns the
     notes of what was fitted to a URDF robot (``_fit_per_joint``)."""
-    layers = layers if layers is not None else Layers()
     notes: list[str] = []
 
     def src(section: str, key: str) -> str:
