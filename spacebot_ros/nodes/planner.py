@@ -126,6 +126,9 @@ class PlannerNode(GraphNode):
             self.loop_ref_pub.publish(
                 self.codecs.loop_reference.encode(t_ns, np.concatenate((values, tail))))
         end = s + 1 if (self.pipeline and s == 0) else min(s + self.every, self.steps)
+        record_est = self.estimate is not None and self.batch.wants("payload_estimate")
+        if record_est and self.payload_body is not None and est is not None:
+            est = {**est, **self.payload_body(est)}  # once per answer, not per step served
         for i in range(s, end):
             if i == s:
                 step_ns, step_values = t_ns, values
@@ -136,11 +139,9 @@ class PlannerNode(GraphNode):
             if self.batch.wants("reference"):
                 self.batch.record("reference", step_ns,
                                   self.codecs.reference.encode(step_ns, step_values))
-            if self.estimate is not None and self.batch.wants("payload_estimate"):
-                body = {} if self.payload_body is None or est is None else \
-                    self.payload_body(est)
+            if record_est:
                 self.batch.record("payload_estimate", step_ns,
-                                  encode.payload_estimate(step_ns, est and {**est, **body}))
+                                  encode.payload_estimate(step_ns, est))
         self.last_served = max(self.last_served, end - 1)
 
     def flush(self) -> None:
