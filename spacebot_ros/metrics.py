@@ -7,7 +7,10 @@ paper tabulates it in degrees (and deg/s), which only an RMS can be. Accumulator
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -80,3 +83,14 @@ def window_fields(lo: float, hi: float, end: float) -> dict[str, list[float]]:
     if lo >= end or hi <= end:
         return {"window_s": [lo, hi]}
     return {"window_s": [lo, end], "window_requested_s": [lo, hi]}
+
+
+def base_turn(metrics: Mapping[str, Any]) -> tuple[Mapping[str, Any], float]:
+    """How a run's base turned, as every table reports it: omega0's window statistics (the
+    planar base's omega0; a URDF robot's 3-D base, told by its ``attitude_change_deg``: the
+    norm |omega0|) and the attitude's change over the run (alpha's drift; the rotation angle),
+    NaN where the metrics have none."""
+    spatial = "attitude_change_deg" in metrics
+    om = metrics["omega0_norm_deg_s" if spatial else "omega0_deg_s"]
+    turn = float(metrics.get("attitude_change_deg" if spatial else "alpha_drift_deg", math.nan))
+    return om, turn

@@ -22,6 +22,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from spacebot_ros.analysis.paper_values import SCHEMES, WINDOW_S, scheme_key
+from spacebot_ros.metrics import base_turn
 from spacebot_ros.params import Params
 
 SCHEME_TITLES = {
@@ -170,11 +171,10 @@ def run_baseline(params: Params) -> dict[str, Any]:
 
     result = Simulator(baseline_params(params)).run(None)
     m = result.metrics
-    spatial = "attitude_change_deg" in m  # a URDF robot: rotation angle, |omega0|
-    om = m["omega0_norm_deg_s"] if spatial else m["omega0_deg_s"]
+    om, turn = base_turn(m)  # a URDF robot: |omega0|, the rotation angle
     return {
         "params": "the run's files with planner.kind=hold, controller.scheme=pd",
-        "alpha_drift_deg": float(m["attitude_change_deg" if spatial else "alpha_drift_deg"]),
+        "alpha_drift_deg": turn,
         "omega0_mean_abs_deg_s": float(om["mean_abs"][0]),
         "omega0_rms_deg_s": float(om["rms"][0]),
         "tracking_rms_deg": [float(x) for x in m["tracking_error_deg"]["rms"]],
@@ -185,9 +185,8 @@ def run_baseline(params: Params) -> dict[str, Any]:
 
 def base_line(metrics: Mapping[str, Any], baseline: Mapping[str, Any] | None) -> list[str]:
     """What the base did, and against the baseline when it was run."""
-    spatial = "attitude_change_deg" in metrics  # a URDF robot: rotation angle, |omega0|
-    drift = float(metrics.get("attitude_change_deg" if spatial else "alpha_drift_deg", math.nan))
-    mean_abs = float(metrics["omega0_norm_deg_s" if spatial else "omega0_deg_s"]["mean_abs"][0])
+    om, drift = base_turn(metrics)  # a URDF robot: rotation angle, |omega0|
+    mean_abs = float(om["mean_abs"][0])
     lines = [f"base       : attitude changed {abs(drift):.4f} deg over the run, mean |omega0| "
              f"{mean_abs:.5f} deg/s in the window"]
     if baseline:

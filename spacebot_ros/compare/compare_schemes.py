@@ -50,6 +50,7 @@ from spacebot_ros.compare.scheme_tables import (  # noqa: F401 - re-exported (be
     tables,
     write_outputs,
 )
+from spacebot_ros.metrics import base_turn
 from spacebot_ros.params import ConfigError, load_params
 from spacebot_ros.params.loader import parse_override
 from spacebot_ros.params.schema import SHARED
@@ -188,9 +189,7 @@ def run_job(job: Job) -> dict[str, Any]:
     m = res.metrics
     finite = bool(np.all(np.isfinite(res.final_q)) and np.all(np.isfinite(res.final_v)))
     urdf = params.shared["robot.urdf"] or None
-    # a URDF robot's base turns in 3-D: |omega0| and the attitude change (scheme_tables)
-    omega = {k: v[0] for k, v in m["omega0_norm_deg_s" if urdf else "omega0_deg_s"].items()
-             if isinstance(v, list)}
+    om, _turn = base_turn(m)  # a URDF robot's base turns in 3-D: |omega0| (scheme_tables)
     return {
         "scheme": job.scheme,
         "setting": job.setting,
@@ -209,9 +208,9 @@ def run_job(job: Job) -> dict[str, Any]:
         "error_rms_deg": m["tracking_error_deg"]["rms"],
         "error_max_deg": m["tracking_error_deg"]["max_abs"],
         "robot": urdf,
-        "omega_mean_deg_s": omega["mean"],
-        "omega_rms_deg_s": omega["rms"],
-        "omega_mean_abs_deg_s": omega["mean_abs"],
+        "omega_mean_deg_s": om["mean"][0],
+        "omega_rms_deg_s": om["rms"][0],
+        "omega_mean_abs_deg_s": om["mean_abs"][0],
         "attitude_change_deg": m.get("attitude_change_deg"),
         "saturated_joint_steps": m["saturated_joint_steps"],
         "steps": res.steps,

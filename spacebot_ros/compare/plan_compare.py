@@ -46,6 +46,7 @@ from spacebot_ros.compare.stand_in import (
     build_controller,
     build_planner,
 )
+from spacebot_ros.metrics import base_turn
 from spacebot_ros.params import ConfigError, Params
 from spacebot_ros.params.schema import SHARED
 from spacebot_ros.paths import config_dir
@@ -154,8 +155,7 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
     sim = recording_simulator(params, planner, controller, job["diag_every"])
     result = sim.run(job["bag_root"])
     m = result.metrics
-    urdf = params.shared["robot.urdf"] or None
-    om = m["omega0_norm_deg_s" if urdf else "omega0_deg_s"]  # a URDF robot's: |omega0| in 3-D
+    om, turn = base_turn(m)  # a URDF robot's: |omega0| and the rotation angle in 3-D
     return {
         "scenario": job["scenario"],
         "case": job["case"],
@@ -170,8 +170,8 @@ def run_case(job: dict[str, Any]) -> dict[str, Any]:
         "omega0_rms_deg_s": om["rms"][0],
         "omega0_mean_deg_s": om["mean"][0],
         "omega0_max_abs_deg_s": om["max_abs"][0],
-        "alpha_drift_deg": m["attitude_change_deg" if urdf else "alpha_drift_deg"],
-        "robot": urdf,
+        "alpha_drift_deg": turn,
+        "robot": params.shared["robot.urdf"] or None,
         "tracking_rms_deg": m["tracking_error_deg"]["rms"],
         "saturated_joint_steps": m["saturated_joint_steps"],
         "momentum_drift": result.momentum_drift,

@@ -23,6 +23,7 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from spacebot_ros.metrics import base_turn
 from spacebot_ros.sweep.spec import Case
 
 STATUS_OK = "ok"
@@ -53,7 +54,7 @@ def metric_columns(metrics: dict[str, Any], drift: dict[str, float]) -> dict[str
         out[f"err_{stat}_max"] = float(max(err[stat])) if err["count"] else math.nan
     spatial = "attitude_change_deg" in metrics  # a URDF robot: a 3-D base (docs/robots.md)
     # the report's omega0 columns: omega0 of the planar base, |omega0| of a 3-D one
-    om = metrics["omega0_norm_deg_s" if spatial else "omega0_deg_s"]
+    om, _turn = base_turn(metrics)
     for stat in STATS:
         out[f"omega0_{stat}"] = float(om[stat][0])
     out["window_samples"] = int(err["count"])
