@@ -93,8 +93,7 @@ def _capture(t: float) -> dict:
 def test_s5_loads_for_a_free_flyer_urdf_robot_and_the_loop_carries_its_ten_parameters():
     """The graph's loop_reference tail (and PayloadEstimate's ``parameters``) hand the
     controller node all ten parameters, as the simulator hands them in process."""
-    from spacebot_ros.nodes.codec import SPATIAL_ESTIMATE_SIZE
-    from spacebot_ros.nodes.convert import estimate_from, estimate_values
+    from spacebot_ros.nodes.convert import SPATIAL_ESTIMATE_SIZE, estimate_from, estimate_values
 
     p = load_params(SPATIAL_S5, SHORT)
     assert p.values["controller"]["scheme"] == "s5_model_pso_elm"

@@ -21,6 +21,7 @@ import numpy as np
 
 from spacebot_ros.bag import encode
 from spacebot_ros.bag.encode import TemplateEncoder
+from spacebot_ros.nodes.convert import ESTIMATE_SIZE, SPATIAL_ESTIMATE_SIZE  # the tail's layout
 
 LABEL_PREFIX = "state_stamp_ns="
 LABEL_DIGITS = 19  # int64 nanoseconds, zero padded: one layout for every step
@@ -119,12 +120,6 @@ def _clock(t_ns: int) -> bytes:
     msg = _types()["rosgraph_msgs/msg/Clock"](clock=encode.stamp(t_ns))
     return encode.TYPESTORE.serialize_cdr(msg, "rosgraph_msgs/msg/Clock")
 
-
-ESTIMATE_SIZE = 5
-"""loop_reference's tail: the payload estimate (m, m c_x, m c_y, J, valid as 0 or 1)."""
-SPATIAL_ESTIMATE_SIZE = ESTIMATE_SIZE + 10
-"""A URDF robot's tail: the five above, then all ten inertial parameters (PayloadEstimate's
-``parameters``), which S5 on the spatial model needs (docs/method.md §7.6)."""
 
 
 class LoopCodecs:

@@ -242,15 +242,23 @@ def loop_reference_input(codecs: Any, n: int) -> LoopInput:
                      lambda msg, _n: _labelled_values(msg, size))
 
 
+ESTIMATE_SIZE = 5
+"""loop_reference's tail: the payload estimate (m, m c_x, m c_y, J, valid as 0 or 1)."""
+SPATIAL_ESTIMATE_SIZE = ESTIMATE_SIZE + 10
+"""A URDF robot's tail: the five above, then all ten inertial parameters (PayloadEstimate's
+``parameters``), which S5 on the spatial model needs (docs/method.md §7.7)."""
+
+
 def estimate_values(est: Mapping[str, Any] | None, size: int) -> np.ndarray:
     """A planner's ``payload_estimate()`` as the loop carries it: (m, m c_x, m c_y, J, valid
-    as 0 or 1), then, ``size`` 15 (a URDF robot), its ten parameters (``pi10``; zeros where the
-    planner has none). None (no reading): zeros."""
+    as 0 or 1), then, ``size`` SPATIAL_ESTIMATE_SIZE (a URDF robot), its ten parameters
+    (``pi10``; zeros where the planner has none). None (no reading): zeros."""
     out = np.zeros(size)
     if est is not None:
-        out[:5] = (est["mass"], *est["first_moment"], est["inertia"], float(bool(est["valid"])))
-        if size > 5 and est.get("pi10") is not None:
-            out[5:15] = est["pi10"]
+        out[:ESTIMATE_SIZE] = (est["mass"], *est["first_moment"], est["inertia"],
+                               float(bool(est["valid"])))
+        if size == SPATIAL_ESTIMATE_SIZE and est.get("pi10") is not None:
+            out[ESTIMATE_SIZE:] = est["pi10"]
     return out
 
 
@@ -259,8 +267,8 @@ def estimate_from(values: np.ndarray) -> dict[str, Any]:
     validity; ``pi10`` when the ten parameters follow, as S5 on a URDF robot reads them)."""
     est = {"mass": values[0], "first_moment": values[1:3], "inertia": values[3],
            "valid": bool(values[4])}
-    if len(values) >= 15:
-        est["pi10"] = values[5:15]
+    if len(values) == SPATIAL_ESTIMATE_SIZE:
+        est["pi10"] = values[ESTIMATE_SIZE:]
     return est
 
 
