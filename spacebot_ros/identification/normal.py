@@ -14,8 +14,10 @@ forgetting: w_i = lam^(k - i), the prior's weight lam^k too). Its normal equatio
 R Theta = b with the information matrix R = w_0 I / delta + sum_i w_i psi_i psi_i^T and
 b = w_0 theta0 / delta + sum_i w_i psi_i phi_i. A step adds its block's [G | g] = Psi^T [Psi | phi]
 (one 7 x 8 product), SW-RLS subtracts the block that leaves the window (kept in a ring), and one
-Cholesky solve gives Theta and PN = R^-1 together: ~6 calls instead of ~20, and no downdate to
-guard (Eq. 18b's denominators near zero, which the recursion must detect, do not arise).
+Cholesky solve gives Theta and PN = R^-1 together, and no downdate to guard (Eq. 18b's
+denominators near zero, which the recursion must detect, do not arise). The step itself is one
+compiled call (``normal_kernels``): as ~15 numpy and LAPACK calls on 7 x 8 arrays it cost
+~20-30 µs, almost all call overhead.
 
 Round-off: subtracting the blocks that leave the window lets R drift by ~1e-16 |G| a step; R
 and b are re-summed exactly from the ring every ``u`` steps, so the drift never accumulates
@@ -35,9 +37,9 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
-from spacebot_ros.identification.base import FloatArray, _check_rows, _positive_int
+from spacebot_ros.identification import normal_kernels as kernels
+from spacebot_ros.identification.base import FloatArray, _positive_int
 
 NORMAL_KINDS = ("rls", "forgetting", "sw_rls")
 
@@ -73,85 +75,68 @@ class NormalEquations:
         n_ring = self._window if kind == "sw_rls" else 0
         self._ring = np.zeros((n_ring, self._p, self._p + 1))  # each step's [G | g]
         self._ring_rows = np.zeros((n_ring, self._r, self._p + 1))  # its [Psi | phi]
-        self._aug = np.empty((self._r, self._p + 1))  # scratch [Psi | phi]
-        self._rhs = np.zeros((self._p, self._p + 1))  # [b | I] of the solve
-        self._rhs[:, 1:] = np.eye(self._p)
+        self._block = np.empty((self._p, self._p + 1))  # scratch [G | g] (growing kinds)
+        # head, steps in the window, steps since the last re-sum, window full this step
+        self._counters = np.zeros(4, np.int64)
+        self._theta = np.empty(self._p)
+        self._pn = np.empty((self._p, self._p))
         self.reset()
 
     def reset(self) -> None:
         """Forget all data: Theta = theta0, R = I / delta."""
         self._info = self._prior.copy()
-        self._theta = self._theta0.copy()
+        self._theta[...] = self._theta0
         self._ring[...] = 0.0
         self._ring_rows[...] = 0.0
-        self._head = 0
-        self._n_window = 0
-        self._since_sum = 0
+        self._counters[...] = 0
         self._n = 0
         self._eps1 = np.zeros(1)
         self._eps2 = np.zeros(1)
-        self._pn: FloatArray = np.eye(self._p) * self._delta
+        self._pn[...] = np.eye(self._p) * self._delta
 
     # ------------------------------------------------------------------ the step
     def _solve(self) -> None:
-        """Theta and PN = R^-1 from one Cholesky solve of R [Theta | PN] = [b | I] (LAPACK
-        dposv: ~2 µs, against ~11 for numpy's solve and inv, almost all wrapper). R is the
-        prior plus Gram blocks, positive definite; should round-off ever make the factorization
-        fail, numpy's LU solve and inverse serve instead."""
+        """Theta and PN = R^-1 from R [Theta | PN] = [b | I]: the kernels' Cholesky solve. R is
+        the prior plus Gram blocks, positive definite; should round-off ever make the
+        factorization fail, numpy's LU solve serves instead."""
+        if not kernels.cholesky_solve(self._info, self._theta, self._pn):
+            self._lu_solve()
+
+    def _lu_solve(self) -> None:
         p = self._p
-        self._rhs[:, 0] = self._info[:, p]
-        _, x, failed = dposv(self._info[:, :p], self._rhs)
-        if failed:
-            x = np.linalg.solve(self._info[:, :p], self._rhs)
-        self._theta, self._pn = x[:, 0], x[:, 1:]
+        rhs = np.concatenate((self._info[:, p:], np.eye(p)), axis=1)
+        x = np.linalg.solve(self._info[:, :p], rhs)
+        self._theta[...], self._pn[...] = x[:, 0], x[:, 1:]
 
     def update_rows(self, psi_rows: FloatArray, phi: FloatArray,
                     eps1: FloatArray, eps2: FloatArray) -> None:
         """Absorb one step's rows ``psi_rows`` (r, p), ``phi`` (r,); write each row's residuals
-        into ``eps1`` / ``eps2`` (module docstring)."""
-        _check_rows(psi_rows, phi)
-        p, r = self._p, psi_rows.shape[0]
-        if r != self._r:
-            raise ValueError(f"expected {self._r} rows a step, got {r}")
-        aug = self._aug
-        aug[:, :p], aug[:, p] = psi_rows, phi
-        eps1[:r] = phi - psi_rows @ self._theta
-        block = psi_rows.T @ aug
-        info = self._info
+        into ``eps1`` / ``eps2`` (module docstring). Rows with NaN or inf are refused
+        (ValueError) before anything changes."""
+        r = psi_rows.shape[0]
+        if r != self._r or psi_rows.shape[1] != self._p:
+            raise ValueError(f"expected {self._r} rows of {self._p} a step, got {psi_rows.shape}")
+        psi_rows = np.ascontiguousarray(psi_rows, float)
+        phi = np.ascontiguousarray(phi, float)
         if self.kind == "sw_rls":
-            self._window_step(block, aug, eps2)
+            code = kernels.window_step(self._info, self._prior, self._ring, self._ring_rows,
+                                       self._counters, psi_rows, phi, self._theta, self._pn,
+                                       eps1, eps2)
+            if code == kernels.NOT_SPD:
+                self._lu_solve()
+                kernels.window_finish(self._ring_rows, self._counters, bool(self._counters[3]),
+                                      psi_rows, phi, self._theta, eps2)
         else:
-            if self.kind == "forgetting":
-                info *= self._lam
-            info += block
-            self._solve()
-            eps2[:r] = phi - psi_rows @ self._theta
+            lam = self._lam if self.kind == "forgetting" else 1.0
+            code = kernels.growing_step(self._info, lam, psi_rows, phi, self._theta, self._pn,
+                                        eps1, eps2, self._block)
+            if code == kernels.NOT_SPD:
+                self._lu_solve()
+                eps2[:r] = phi - psi_rows @ self._theta
+        if code == kernels.NOT_FINITE:
+            raise ValueError("psi and phi must be finite")
         self._eps1[0], self._eps2[0] = eps1[r - 1], eps2[r - 1]
         self._n += r
-
-    def _window_step(self, block: FloatArray, aug: FloatArray, eps2: FloatArray) -> None:
-        """SW-RLS: add this step's block, remove the one ``window`` steps old (its rows' a
-        posteriori residuals into ``eps2``), solve; every ``window`` steps re-sum exactly."""
-        p, r, h, info = self._p, self._r, self._head, self._info
-        full = self._n_window == self._window
-        if full:
-            info -= self._ring[h]
-        else:
-            self._n_window += 1
-        info += block
-        self._since_sum += 1
-        if self._since_sum >= self._window:  # bound the add/remove drift: re-sum exactly
-            self._ring[h] = block
-            np.add(self._prior, self._ring[: self._n_window].sum(axis=0), out=info)
-            self._since_sum = 0
-        self._solve()
-        old = self._ring_rows[h]
-        if full:
-            eps2[:r] = old[:, p] - old[:, :p] @ self._theta
-        else:
-            eps2[:r] = 0.0
-        self._ring[h], old[...] = block, aug
-        self._head = (h + 1) % self._window
 
     # ------------------------------------------------------------------ reading it
     @property
@@ -193,15 +178,15 @@ class NormalEquations:
     @property
     def n_window(self) -> int:
         """SW-RLS: steps the window holds, ``min(steps, window)``."""
-        return self._n_window
+        return int(self._counters[1])
 
     # ------------------------------------------------------------------ explicit state
     def state(self) -> dict[str, Any]:
         """Complete state (copies)."""
         return {"kind": self.kind, "form": "normal", "info": self._info.copy(),
                 "theta": self._theta.copy(), "ring": self._ring.copy(),
-                "ring_rows": self._ring_rows.copy(), "head": self._head,
-                "n_window": self._n_window, "since_sum": self._since_sum,
+                "ring_rows": self._ring_rows.copy(), "head": int(self._counters[0]),
+                "n_window": int(self._counters[1]), "since_sum": int(self._counters[2]),
                 "eps1": self._eps1.copy(), "eps2": self._eps2.copy(), "n_samples": self._n}
 
     def load_state(self, state: dict[str, Any]) -> None:
@@ -210,11 +195,10 @@ class NormalEquations:
             raise ValueError(f"state of kind {state.get('kind')!r} ({state.get('form')!r}) "
                              f"given to a normal-equations {self.kind!r}")
         self._info[...] = state["info"]
-        self._theta = np.array(state["theta"], float)
+        self._theta[...] = state["theta"]
         self._ring[...] = state["ring"]
         self._ring_rows[...] = state["ring_rows"]
-        self._head, self._n_window = int(state["head"]), int(state["n_window"])
-        self._since_sum = int(state["since_sum"])
+        self._counters[:3] = int(state["head"]), int(state["n_window"]), int(state["since_sum"])
         self._eps1[...], self._eps2[...] = state["eps1"], state["eps2"]
         self._n = int(state["n_samples"])
         self._solve()
