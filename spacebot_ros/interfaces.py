@@ -7,7 +7,7 @@ a user-defined planner or controller plugs into both by implementing them (READM
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -27,13 +27,39 @@ class Reference:
     qdd_d: np.ndarray
 
 
+class LazyTerms(Mapping[str, np.ndarray]):
+    """A ``ControlOutput.terms`` computed on first access: the in-process loop records no
+    controller terms, so it need not pay for them (~10 µs a step for S5's). ``make`` must
+    capture what it reads by value (copies of state that changes in place)."""
+
+    __slots__ = ("_make", "_terms")
+
+    def __init__(self, make: Callable[[], dict[str, np.ndarray]]) -> None:
+        self._make: Callable[[], dict[str, np.ndarray]] | None = make
+        self._terms: dict[str, np.ndarray] = {}
+
+    def _get(self) -> dict[str, np.ndarray]:
+        if self._make is not None:
+            self._terms, self._make = self._make(), None
+        return self._terms
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self._get()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+
 @dataclass
 class ControlOutput:
     """Joint torques to apply, and what the controller wants recorded about them."""
 
     tau: np.ndarray
     saturated: np.ndarray  # bool per joint
-    terms: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. tau_pd, tau_a, tau_r
+    terms: Mapping[str, np.ndarray] = field(default_factory=dict)  # e.g. tau_pd, tau_a, tau_r
 
 
 class Planner(Protocol):

@@ -25,6 +25,7 @@ from spacebot_ros.control.model_based import (
 from spacebot_ros.dynamics.model import N_BASE, PayloadParams, RobotModel, RobotParams
 from spacebot_ros.dynamics.momentum_map import PayloadInertia
 from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.dynamics.schur_kernels import joint_space, joint_space_diagonal
 from spacebot_ros.interfaces import Reference
 from spacebot_ros.params import load_params
 from spacebot_ros.sim.simulator import Simulator
@@ -47,13 +48,29 @@ def robot(default_params) -> RobotParams:  # noqa: ANN001
     return RobotParams.from_params(default_params.shared)
 
 
-@pytest.mark.parametrize("mirrored", [True, False])
-def test_in_place_payload_equals_full_rebuild(robot: RobotParams, mirrored: bool) -> None:
-    """``mirrored``: the Python binding's crba fills the lower triangle of M too (probed at
-    construction); False forces the path that rebuilds it from the upper triangle."""
+def test_the_compiled_schur_complement_reads_the_upper_triangle_only() -> None:
+    """``schur_kernels``: M*, c* and diag(M*) of a random SPD M equal numpy's Schur complement
+    to round-off, whatever the lower triangle holds (crba fills the upper one)."""
+    rng = np.random.default_rng(3)
+    for nb, nt in ((3, 4), (6, 7)):
+        a = rng.normal(size=(nb + nt, nb + nt))
+        m = a @ a.T + (nb + nt) * np.eye(nb + nt)
+        c = rng.normal(size=nb + nt)
+        ref_m = m[nb:, nb:] - m[nb:, :nb] @ np.linalg.solve(m[:nb, :nb], m[:nb, nb:])
+        ref_c = c[nb:] - m[nb:, :nb] @ np.linalg.solve(m[:nb, :nb], c[:nb])
+        garbage = np.triu(m) + np.tril(rng.normal(size=m.shape), -1)
+        m_star, c_star, diag = np.empty((nt, nt)), np.empty(nt), np.empty(nt)
+        joint_space(garbage, c, nb, m_star, c_star)
+        joint_space_diagonal(garbage, nb, diag)
+        np.testing.assert_allclose(m_star, ref_m, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(c_star, ref_c, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(diag, np.diagonal(ref_m), rtol=1e-12, atol=1e-12)
+        assert np.array_equal(m_star, m_star.T)
+
+
+def test_in_place_payload_equals_full_rebuild(robot: RobotParams) -> None:
     rng = np.random.default_rng(7)
     dyn = JointSpaceDynamics(robot)
-    dyn._mirrored = dyn._mirrored and mirrored
     payloads = [PayloadParams(20.0, 5.0, 0.5), PayloadParams(3.0, 0.2, 0.1, 0.3),
                 PayloadParams(55.0, 12.0, -0.2, -0.1), None, PayloadParams(20.0, 5.0, 0.5)]
     worst_m = worst_c = 0.0

@@ -53,9 +53,10 @@ from spacebot_ros.control.adaptive import LawWrapper, scheme_from_params
 from spacebot_ros.control.joint_control import JointController, LawEval
 from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
 from spacebot_ros.dynamics.plant import Measurement
+from spacebot_ros.dynamics.schur_kernels import joint_space, joint_space_diagonal
 from spacebot_ros.dynamics.spatial_joint import SpatialJointDynamics
 from spacebot_ros.dynamics.urdf_robot import load_robot
-from spacebot_ros.interfaces import ControlOutput, Reference
+from spacebot_ros.interfaces import ControlOutput, LazyTerms, Reference
 
 INNER_KINDS = {"pso_elm": "pso_elm", "robust_elm": "robust_elm", "none": "pd"}
 """``model.networks`` -> the per-joint kind that supplies u_A, u_R (none: no u_A, no u_R)."""
@@ -79,20 +80,6 @@ def payload_dynamic_parameters(pi: np.ndarray) -> np.ndarray:
     return np.array([m, hx, hy, 0.0, ixx, ixy, iyy, 0.0, 0.0, J])
 
 
-def _sym3_inverse(m: np.ndarray) -> np.ndarray:
-    """Inverse of a symmetric positive definite 3 x 3 block from its upper triangle, by cofactors.
-
-    The base block M_bb of the Schur complement (the base's inertia: well conditioned, its
-    determinant ~ m^2 I > 0). Python floats: ``np.linalg.solve`` on a 3 x 3 costs ~4 µs, almost
-    all wrapper; this ~2 µs.
-    """
-    (m00, m01, m02), (_, m11, m12), (_, _, m22) = m.tolist()
-    c00, c01, c02 = m11 * m22 - m12 * m12, m02 * m12 - m01 * m22, m01 * m12 - m02 * m11
-    c11, c12, c22 = m00 * m22 - m02 * m02, m01 * m02 - m00 * m12, m00 * m11 - m01 * m01
-    inv_det = 1.0 / (m00 * c00 + m01 * c01 + m02 * c02)
-    return np.array(((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))) * inv_det
-
-
 class JointSpaceDynamics:
     """M*(q), c*(q, v) of the robot plus a payload of linear parameters pi on link n.
 
@@ -106,12 +93,7 @@ class JointSpaceDynamics:
         self.link = self.model.njoints - 1  # the last joint carries link n (and the payload)
         self.nominal_link = pin.Inertia(self.model.inertias[self.link])
         self.pi = np.zeros(4)
-        # Pinocchio's crba fills the upper triangle of M; its Python binding (this version)
-        # also mirrors it into the lower one. Probe once: symmetrize only where it does not.
-        q = np.linspace(0.1, 0.7, self.model.nq)
-        m = pin.crba(self.model, self.data, q)
-        self._mirrored = bool(np.array_equal(m, m.T) and m[-1, 0] != 0.0)
-        self._upper = np.triu(np.ones((self.model.nv - N_BASE,) * 2, dtype=bool))
+        self.nt = self.model.nv - N_BASE
 
     def set_payload(self, pi: np.ndarray | None) -> None:
         """Payload (m, h_x, h_y, J) about joint n; None or zeros = the nominal robot."""
@@ -124,34 +106,29 @@ class JointSpaceDynamics:
         self.model.inertias[self.link] = self.nominal_link + extra
 
     def m_star(self, q: np.ndarray) -> np.ndarray:
-        """M*(q) alone (no c*: one crba, for ``robust_scale``)."""
-        m = pin.crba(self.model, self.data, q)
-        m_bt = m[:N_BASE, N_BASE:]
-        m_tt = m[N_BASE:, N_BASE:]
-        if not self._mirrored:
-            m_tt = np.where(self._upper, m_tt, m_tt.T)
-        return m_tt - m_bt.T @ (_sym3_inverse(m[:N_BASE, :N_BASE]) @ m_bt)
+        """M*(q) alone (no c*: one crba)."""
+        return self(q, np.zeros(self.model.nv))[0]
+
+    def m_star_diagonal(self, q: np.ndarray) -> np.ndarray:
+        """diag(M*(q)) (one crba, for ``robust_scale``)."""
+        out = np.empty(self.nt)
+        joint_space_diagonal(pin.crba(self.model, self.data, q), N_BASE, out)
+        return out
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(M*, c*) at (q, v): Schur complement of the joint block (module docstring).
-
-        With x = M_bb^-1 M_bt: M* = M_tt - M_bt^T x and c* = c_t - x^T c_b (M_bb symmetric), the
-        3 x 3 inverse by cofactors (``_sym3_inverse``): ~6 small calls instead of ~15.
-        """
+        """(M*, c*) at (q, v): Schur complement of the joint block (module docstring), in one
+        compiled call on crba's upper triangle and nonLinearEffects
+        (``dynamics.schur_kernels``)."""
         m = pin.crba(self.model, self.data, q)
         c = pin.nonLinearEffects(self.model, self.data, q, v)
-        m_bt = m[:N_BASE, N_BASE:]
-        x = _sym3_inverse(m[:N_BASE, :N_BASE]) @ m_bt
-        m_tt = m[N_BASE:, N_BASE:]
-        if not self._mirrored:
-            m_tt = np.where(self._upper, m_tt, m_tt.T)
-        m_star = m_tt - m_bt.T @ x
-        c_star = c[N_BASE:] - x.T @ c[:N_BASE]
+        m_star, c_star = np.empty((self.nt, self.nt)), np.empty(self.nt)
+        joint_space(m, c, N_BASE, m_star, c_star)
         return m_star, c_star
 
 
 def robust_scale(m_nom: np.ndarray, m_hat: np.ndarray) -> np.ndarray:
-    """Per-joint factor diag(M*_nom) / diag(M*_hat) on the robust term (Eq. 30) of S5.
+    """Per-joint factor diag(M*_nom) / diag(M*_hat) on the robust term (Eq. 30) of S5
+    (``m_nom`` may be the diagonal itself, a vector).
 
     The Section 6 disturbance d is a joint torque; in S5's acceleration-level bracket it is
     D = M*^-1 d, so a bound on it scales as 1 / M*_ii with the load. S5 reads ``robust.E_max``
@@ -159,7 +136,8 @@ def robust_scale(m_nom: np.ndarray, m_hat: np.ndarray) -> np.ndarray:
     same bound in torque for every payload (docs/method.md, S5 over the payload range). A
     physical payload only adds a positive semi-definite term to M*, so the factor is <= 1.
     """
-    return np.diagonal(m_nom) / np.diagonal(m_hat)
+    nominal = m_nom if np.ndim(m_nom) == 1 else np.diagonal(m_nom)
+    return nominal / np.diagonal(m_hat)
 
 
 def direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, float]:
@@ -285,7 +263,7 @@ class ModelBasedController(LawWrapper):
         if not self.estimate_used or not self.law.robust:
             return None
         q = self._state(meas)[0]
-        return robust_scale(self.dyn_nominal.m_star(q), m_star)
+        return robust_scale(self.dyn_nominal.m_star_diagonal(q), m_star)
 
     @staticmethod
     def _scaled(ev: LawEval, scale: np.ndarray | None) -> LawEval:
@@ -293,7 +271,8 @@ class ModelBasedController(LawWrapper):
         if scale is None:
             return ev
         tau_r = ev.tau_r * scale
-        return ev._replace(tau=ev.tau + (tau_r - ev.tau_r), tau_r=tau_r)
+        # LawEval's fields by position (namedtuple._replace is ~5 µs): tau, tau_r replaced
+        return LawEval(ev.tau + (tau_r - ev.tau_r), *ev[1:4], tau_r, *ev[5:])
 
     # ---- the law --------------------------------------------------------------------------
     def _torque(
@@ -306,27 +285,20 @@ class ModelBasedController(LawWrapper):
         return tau, np.abs(tau_cmd) > self.limit, s < 1.0
 
     def _output(self, ev: LawEval, tau: np.ndarray, sat: np.ndarray, m_star, c_star):  # noqa: ANN001, ANN202
-        beta = self.law.beta
-        norm = np.sqrt(np.einsum("nl,nl->n", beta, beta)) if beta.size else np.zeros(self.n)
-        # the three parts M*_hat u in one product (rows: PD, adaptive, robust)
-        tau_pd, tau_a, tau_r = np.array((ev.tau_pd, ev.tau_a, ev.tau_r)) @ m_star.T
-        return ControlOutput(
-            tau,
-            sat,
-            {
-                "e": ev.e,
-                "r": ev.r,
-                "tau_pd": tau_pd,
-                "tau_a": tau_a,
-                "tau_r": tau_r,
-                "tau_model": c_star,
-                "beta_norm": norm,
-            },
-        )
+        beta = self.law.beta.copy()  # PSO may adopt into it in place after the torque is out
+
+        def terms() -> dict[str, np.ndarray]:
+            norm = np.sqrt(np.einsum("nl,nl->n", beta, beta)) if beta.size else np.zeros(self.n)
+            # the three parts M*_hat u in one product (rows: PD, adaptive, robust)
+            tau_pd, tau_a, tau_r = np.array((ev.tau_pd, ev.tau_a, ev.tau_r)) @ m_star.T
+            return {"e": ev.e, "r": ev.r, "tau_pd": tau_pd, "tau_a": tau_a, "tau_r": tau_r,
+                    "tau_model": c_star, "beta_norm": norm}
+
+        return ControlOutput(tau, sat, LazyTerms(terms))
 
     def _observe(self, ev: LawEval, sat: np.ndarray, qd: np.ndarray) -> None:
         """Count saturation on the law's counters, feed PSO (the bracket is its 'tau / M_ii')."""
-        self.law.observe(self.dt, ev._replace(saturated=sat), qd, self.ones)
+        self.law.observe(self.dt, LawEval(*ev[:11], sat), qd, self.ones)  # saturated=sat
 
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
         """One zero-order-hold step: torque from beta_k, Euler beta_{k+1} unless saturated."""

@@ -17,6 +17,8 @@ import pinocchio as pin
 
 from spacebot_ros.dynamics.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
 
+DISTURBANCE_BLOCK = 1024  # steps of uniform draws per rng call (JointDisturbance)
+
 
 class JointDisturbance:
     """d_i = c sign(thetadot_i) + A sin(w t) + R rand(0,1) (Section 6), from a seeded generator.
@@ -34,6 +36,10 @@ class JointDisturbance:
         self.sine_frequency = sine_frequency
         self.random_amplitude = random_amplitude
         self.rng = np.random.default_rng(seed)
+        # the uniform draws, BLOCK steps at a time: the same stream as one rng.random(n) a
+        # step (a Generator fills an array in draw order), without ~1 µs of call a step
+        self._block = np.empty((0, n_joints))
+        self._next = 0
 
     @classmethod
     def from_params(cls, n_joints: int, p: Mapping[str, Any]) -> JointDisturbance:
@@ -44,7 +50,10 @@ class JointDisturbance:
     def __call__(self, t: float, theta_dot: np.ndarray) -> np.ndarray:
         if not self.enabled:
             return np.zeros(self.n)
-        rand = self.rng.random(self.n)
+        if self._next == len(self._block):
+            self._block, self._next = self.rng.random((DISTURBANCE_BLOCK, self.n)), 0
+        rand = self._block[self._next].copy()
+        self._next += 1
         # the sine is one scalar: math.sin, not a 0-d numpy call (~1 us a step)
         d = np.sign(theta_dot)
         d *= self.coulomb

@@ -76,6 +76,10 @@ class SpatialJointDynamics:
         m, nb = self._mass(q), self.nb
         return m[nb:, nb:] - m[nb:, :nb] @ np.linalg.solve(m[:nb, :nb], m[:nb, nb:])
 
+    def m_star_diagonal(self, q: np.ndarray) -> np.ndarray:
+        """diag(M*(q)) (``control.model_based.robust_scale``)."""
+        return np.diagonal(self.m_star(q)).copy()
+
     def __call__(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M*, c*) at (q, v): with x = M_bb^-1 M_bm, M* = M_mm - M_bm^T x, c* = c_m - x^T c_b."""
         m, nb = self._mass(q), self.nb

@@ -54,7 +54,8 @@ def capture_detected(residual: np.ndarray, eps1: np.ndarray, threshold: float) -
     the estimate, as after a capture. Low-passed over ~5 steps so white sensor noise averages
     out while a capture's residual persists."""
     residual += RESIDUAL_ALPHA * (eps1[: len(residual)] - residual)
-    return threshold > 0.0 and float(np.max(np.abs(residual))) > threshold
+    # Python floats: np.max(np.abs(.)) on 2-3 entries is ~3 µs of wrapper a step
+    return threshold > 0.0 and max(map(abs, residual.tolist())) > threshold
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
@@ -294,6 +295,7 @@ class ArnsPlanner:
         self.fallbacks = int(state["fallbacks"])
         steps, b = state.get("avoid", (0, np.zeros(self.n)))
         self.avoid.active_steps, self.avoid.b = int(steps), np.array(b, float)
+        self.avoid.last_active = bool(self.avoid.b.any())
         (self._last_t, self._estimate_valid, self.resets, self._since_reset, self._event_t,
          self._residual) = state.get("estimate", (0.0, False, 0, 0, 0.0, np.zeros(2)))
 

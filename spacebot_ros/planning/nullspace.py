@@ -86,6 +86,7 @@ class SingularityAvoidance:
         self.b = np.zeros(self.n)  # the (low-passed) addition to xi_dot: planner state
         self.active_steps = 0  # steps where the term changed xi_dot (b != 0)
         self.last_speed = 0.0  # |b| of the latest step (rad/s)
+        self.last_active = False  # b != 0 after the latest step
 
     @property
     def enabled(self) -> bool:
@@ -126,7 +127,7 @@ class SingularityAvoidance:
         s = weight * self.scale(a_norm) if a_norm > 0.0 and weight > 0.0 else 0.0
         b = self.b
         if s <= 0.0:
-            if not b.any():
+            if not self.last_active:  # b == 0 (a flag: b.any() is ~2 µs a step)
                 return xi_dot
             target = np.zeros(self.n)
         else:
@@ -141,7 +142,9 @@ class SingularityAvoidance:
         b += step
         if s <= 0.0 and float(b @ b) < 1e-24:  # decayed: back to the paper's xi_dot exactly
             b[:] = 0.0
+            self.last_active = False
             return xi_dot
+        self.last_active = True
         self.active_steps += 1
         self.last_speed = math.sqrt(float(b @ b))
         return xi_dot + b
