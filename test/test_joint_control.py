@@ -170,7 +170,9 @@ def test_step_is_euler_of_derivative_and_torque_parts_follow_the_law() -> None:
     np.testing.assert_allclose(info.tau_pd, M * (qdd_d - 2.0 * ed - 30.0 * r), rtol=1e-14)
     np.testing.assert_allclose(info.tau_a, -M * np.sum(h * beta0, axis=1), rtol=1e-12)
     np.testing.assert_allclose(info.tau_r, -M * 2.0 * np.clip(r / 0.05, -1, 1), rtol=1e-14)
-    np.testing.assert_allclose(bdot, 7.0 * h * r[:, None], rtol=1e-14)
+    # 1e-12: the compiled law (law_kernels) sums z = W [x; 1] in another order than numpy's
+    # matmul, and a saturated neuron's h ~ exp(z) carries |z| eps of it
+    np.testing.assert_allclose(bdot, 7.0 * h * r[:, None], rtol=1e-12)
     np.testing.assert_allclose(info.tau, info.tau_pd + info.tau_a + info.tau_r, rtol=1e-14)
     sign = JointController(Scheme(kind="robust_elm", robust="sign"), n)
     ev = sign.evaluate(np.zeros((n, 60)), q, qd, q_d, qd_d, qdd_d, M)

@@ -39,6 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .law_kernels import ROBUST_BOUNDARY, ROBUST_NONE, ROBUST_SIGN, elm_law
 from .networks import N_INPUTS, input_scale, make_features
 from .pso import PRESETS
 from .pso_elm import PSOELM, PSOEvent, PSOSettings
@@ -211,6 +212,10 @@ class JointController:
         self.saturation_per_joint = np.zeros(n, dtype=np.int64)
         self.steps = 0
         self._zeros = np.zeros(n)
+        # the ELM schemes' evaluate() in one compiled call (law_kernels); RBF and PD: numpy
+        self._compiled = self.adaptive and self.features.kind == "elm"
+        self._robust_mode = (ROBUST_NONE if not self.robust else
+                             ROBUST_SIGN if self.sign_robust else ROBUST_BOUNDARY)
         self.pso: PSOELM | None = None
         if scheme.kind == "pso_elm":
             self.pso = PSOELM(self, np.random.default_rng(pso_ss))
@@ -269,7 +274,15 @@ class JointController:
         M_ii: np.ndarray,
     ) -> LawEval:
         """Torque, parts and beta_dot for the given beta (pure); tau = M u_PD + M u_A + M u_R,
-        the parts summed (:meth:`rate` forms M (u_PD + u_A + u_R), as it always has)."""
+        the parts summed (:meth:`rate` forms M (u_PD + u_A + u_R), as it always has). The ELM
+        schemes run it compiled (``law_kernels.elm_law``, the same lines)."""
+        if self._compiled:
+            f = np.asarray  # the kernel takes float arrays (a pass-through for them)
+            return LawEval(*elm_law(
+                self.features._W, f(beta, float), f(q, float), f(qd, float), f(q_d, float),
+                f(qd_d, float), f(qdd_d, float), f(M_ii, float), self.Lambda, self.K,
+                self.gamma, self.leakage, self.inv_phi, self._neg_E, self.limit,
+                self.use_qdd_d, self._robust_mode))
         e, ed, r, u_pd, X, h, hb, beta_dot, u_r = self._terms(beta, q, qd, q_d, qd_d, qdd_d)
         x = X[:N_INPUTS].T
         u_a = self._zeros if hb is None else np.negative(hb)

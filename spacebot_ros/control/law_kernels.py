@@ -1,0 +1,77 @@
+"""Compiled per-joint law (Eq. 20 with the ELM network of Eqs. 23-26 and the robust term of
+Eq. 30): ``JointController.evaluate`` and ``rate`` for the ELM schemes (S2-S5), in one call.
+
+Why compiled: the law is ~25 numpy calls on arrays of 4 joints x 60 neurons, ~40 µs a step of
+call overhead against ~1 µs of arithmetic; every 1 kHz step of S3, S4 and S5 pays it. The
+loops below do the same operations in the same order as ``joint_control`` (e.g. r = Lambda e +
+ed, the torque parts summed (pd + a) + r); the sigmoid is 1 / (1 + exp(-z)) per neuron and
+the products are summed in index order, so the numbers differ from numpy's in the last bits.
+
+Robust modes: ``ROBUST_NONE`` (no u_R), ``ROBUST_BOUNDARY`` (-E_max sat(r / phi)),
+``ROBUST_SIGN`` (-E_max sign(r)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+ROBUST_NONE, ROBUST_BOUNDARY, ROBUST_SIGN = 0, 1, 2
+
+
+@njit(cache=True)
+def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray,
+            q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, m_ii: np.ndarray,
+            lam: np.ndarray, gain: np.ndarray, gamma: float, leakage: float, inv_phi: float,
+            neg_e: np.ndarray, limit: np.ndarray, use_qdd: bool, robust: int):
+    """(tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, saturated): LawEval's
+    fields for ``weights`` = the features' W (n, l, 6) of z = W [x; 1]."""
+    n, nl = beta.shape
+    tau = np.empty(n)
+    tau_cmd = np.empty(n)
+    tau_pd = np.empty(n)
+    tau_a = np.empty(n)
+    tau_r = np.empty(n)
+    beta_dot = np.empty((n, nl))
+    r = np.empty(n)
+    e = np.empty(n)
+    ed = np.empty(n)
+    x = np.empty((n, 5))
+    h = np.empty((n, nl))
+    sat = np.empty(n, np.bool_)
+    for i in range(n):
+        ei = q[i] - q_d[i]
+        edi = qd[i] - qd_d[i]
+        ri = lam[i] * ei + edi
+        qdd = qdd_d[i] if use_qdd else 0.0
+        u_pd = (qdd - lam[i] * edi) - gain[i] * ri
+        x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4] = qdd, qd_d[i], q_d[i], ei, edi
+        hb = 0.0
+        gr = gamma * ri
+        for j in range(nl):
+            w = weights[i, j]
+            z = (((((w[0] * qdd + w[1] * qd_d[i]) + w[2] * q_d[i]) + w[3] * ei) + w[4] * edi)
+                 + w[5])
+            hj = 1.0 / (1.0 + math.exp(-z))
+            h[i, j] = hj
+            hb += beta[i, j] * hj
+            bd = hj * gr
+            if leakage != 0.0:
+                bd -= leakage * beta[i, j]
+            beta_dot[i, j] = bd
+        if robust == ROBUST_BOUNDARY:
+            zr = min(max(ri * inv_phi, -1.0), 1.0)
+            u_r = zr * neg_e[i]
+        elif robust == ROBUST_SIGN:
+            u_r = neg_e[i] * np.sign(ri)
+        else:
+            u_r = 0.0
+        tpd, ta, tr = u_pd * m_ii[i], -hb * m_ii[i], u_r * m_ii[i]
+        cmd = (tpd + ta) + tr
+        t = min(max(cmd, -limit[i]), limit[i])
+        tau[i], tau_cmd[i], tau_pd[i], tau_a[i], tau_r[i] = t, cmd, tpd, ta, tr
+        sat[i] = t != cmd
+        r[i], e[i], ed[i] = ri, ei, edi
+    return tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, sat
