@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .law_kernels import ROBUST_BOUNDARY, ROBUST_NONE, ROBUST_SIGN, elm_law
+from .law_kernels import warm_up as warm_up_law
 from .networks import N_INPUTS, input_scale, make_features
 from .pso import PRESETS
 from .pso_elm import PSOELM, PSOEvent, PSOSettings
@@ -216,6 +217,8 @@ class JointController:
         self._compiled = self.adaptive and self.features.kind == "elm"
         self._robust_mode = (ROBUST_NONE if not self.robust else
                              ROBUST_SIGN if self.sign_robust else ROBUST_BOUNDARY)
+        if self._compiled:
+            warm_up_law()  # before any loop's first step (once per process)
         self.pso: PSOELM | None = None
         if scheme.kind == "pso_elm":
             self.pso = PSOELM(self, np.random.default_rng(pso_ss))

@@ -13,6 +13,7 @@ Robust modes: ``ROBUST_NONE`` (no u_R), ``ROBUST_BOUNDARY`` (-E_max sat(r / phi)
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -75,3 +76,11 @@ def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray
         sat[i] = t != cmd
         r[i], e[i], ed[i] = ri, ei, edi
     return tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, sat
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load the law now, not at a loop's first step (``normal_kernels.warm_up``)."""
+    v = np.zeros(1)
+    elm_law(np.zeros((1, 1, 6)), np.zeros((1, 1)), v, v, v, v, v, np.ones(1), v, v, 1.0, 0.0,
+            1.0, v, np.ones(1), True, ROBUST_BOUNDARY)

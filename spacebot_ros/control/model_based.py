@@ -54,6 +54,7 @@ from spacebot_ros.control.joint_control import JointController, LawEval
 from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
 from spacebot_ros.dynamics.plant import Measurement
 from spacebot_ros.dynamics.schur_kernels import joint_space, joint_space_diagonal
+from spacebot_ros.dynamics.schur_kernels import warm_up as warm_up_schur
 from spacebot_ros.dynamics.spatial_joint import SpatialJointDynamics
 from spacebot_ros.dynamics.urdf_robot import load_robot
 from spacebot_ros.interfaces import ControlOutput, LazyTerms, Reference
@@ -94,6 +95,7 @@ class JointSpaceDynamics:
         self.nominal_link = pin.Inertia(self.model.inertias[self.link])
         self.pi = np.zeros(4)
         self.nt = self.model.nv - N_BASE
+        warm_up_schur()  # before any loop's first step (once per process)
 
     def set_payload(self, pi: np.ndarray | None) -> None:
         """Payload (m, h_x, h_y, J) about joint n; None or zeros = the nominal robot."""

@@ -13,6 +13,7 @@ definite.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -82,3 +83,11 @@ def joint_space_diagonal(m: np.ndarray, nb: int, out: np.ndarray) -> None:
         for k in range(nb):
             t -= m[k, nb + i] * x[k, i]
         out[i] = t
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load both kernels now, not at a loop's first step (``normal_kernels.warm_up``)."""
+    m, c = np.eye(4), np.zeros(4)
+    joint_space(m, c, 1, np.empty((3, 3)), np.empty(3))
+    joint_space_diagonal(m, 1, np.empty(3))

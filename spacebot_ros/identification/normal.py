@@ -80,6 +80,7 @@ class NormalEquations:
         self._counters = np.zeros(4, np.int64)
         self._theta = np.empty(self._p)
         self._pn = np.empty((self._p, self._p))
+        kernels.warm_up()  # before any loop's first step (once per process)
         self.reset()
 
     def reset(self) -> None:

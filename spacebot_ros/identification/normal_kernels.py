@@ -17,6 +17,7 @@ solves again with LU, as ``normal`` did with LAPACK's ``dposv``).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -186,3 +187,22 @@ def window_step(info: np.ndarray, prior: np.ndarray, ring: np.ndarray, ring_rows
         return NOT_SPD
     window_finish(ring_rows, counters, full, psi, phi, theta, eps2)
     return OK
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load the compiled steps for the hot path's argument types (float64, C order) now, not
+    at a loop's first step: a process's first call of a numba function costs ~0.4 s (the
+    cache read and numba's set-up; ~0.4 s more to import numba), which at a realtime node's
+    first step would stall the loop. Once per process (the first ``NormalEquations``)."""
+    p, r, w = 2, 1, 2
+    info = np.zeros((p, p + 1))
+    info[0, 0] = info[1, 1] = 1.0
+    theta, pn, eps1, eps2 = np.zeros(p), np.zeros((p, p)), np.zeros(r), np.zeros(r)
+    psi, phi = np.ones((r, p)), np.ones(r)
+    growing_step(info.copy(), 1.0, psi, phi, theta, pn, eps1, eps2, np.zeros((p, p + 1)))
+    counters = np.zeros(4, np.int64)
+    window_step(info.copy(), info.copy(), np.zeros((w, p, p + 1)), np.zeros((w, r, p + 1)),
+                counters, psi, phi, theta, pn, eps1, eps2)
+    window_finish(np.zeros((w, r, p + 1)), counters, False, psi, phi, theta, eps2)
+    cholesky_solve(info, theta, pn)
