@@ -14,42 +14,24 @@ definite.
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 from numba import njit
 
+from spacebot_ros.dynamics.linalg_kernels import cholesky, cholesky_solve_vector
+
 
 @njit(cache=True)
 def _base_solve(m: np.ndarray, nb: int) -> np.ndarray:
-    """x = M_bb^-1 [M_bt | 0] (nb x nt): Cholesky of M_bb (upper triangle of m read)."""
-    nv = m.shape[0]
-    nt = nv - nb
+    """x = M_bb^-1 M_bt (nb x nt): Cholesky of M_bb (upper triangle of m read)."""
+    nt = m.shape[0] - nb
     low = np.zeros((nb, nb))
-    for j in range(nb):
-        s = m[j, j]
-        for k in range(j):
-            s -= low[j, k] * low[j, k]
-        d = math.sqrt(s)
-        low[j, j] = d
-        for i in range(j + 1, nb):
-            t = m[j, i]  # upper triangle: m[j, i] = m[i, j]
-            for k in range(j):
-                t -= low[i, k] * low[j, k]
-            low[i, j] = t / d
+    cholesky(m, nb, True, low)  # M_bb: a mass matrix's base block, positive definite
     x = np.empty((nb, nt))
-    y = np.empty(nb)
+    y, col_x = np.empty(nb), np.empty(nb)
     for col in range(nt):
-        for i in range(nb):
-            t = m[i, nb + col]
-            for k in range(i):
-                t -= low[i, k] * y[k]
-            y[i] = t / low[i, i]
-        for i in range(nb - 1, -1, -1):
-            t = y[i]
-            for k in range(i + 1, nb):
-                t -= low[k, i] * x[k, col]
-            x[i, col] = t / low[i, i]
+        cholesky_solve_vector(low, np.ascontiguousarray(m[:nb, nb + col]), y, col_x)
+        x[:, col] = col_x
     return x
 
 

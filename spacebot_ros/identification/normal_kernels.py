@@ -23,6 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
+from spacebot_ros.dynamics.linalg_kernels import cholesky, cholesky_solve_vector
+
 OK, NOT_FINITE, NOT_SPD = 0, 1, 2
 
 
@@ -33,30 +35,9 @@ def cholesky_solve(info: np.ndarray, theta: np.ndarray, pn: np.ndarray) -> bool:
     definite in floating point."""
     p = info.shape[0]
     low = np.zeros((p, p))
-    for j in range(p):
-        s = info[j, j]
-        for k in range(j):
-            s -= low[j, k] * low[j, k]
-        if not s > 0.0:
-            return False
-        d = math.sqrt(s)
-        low[j, j] = d
-        for i in range(j + 1, p):
-            t = info[i, j]
-            for k in range(j):
-                t -= low[i, k] * low[j, k]
-            low[i, j] = t / d
-    y = np.empty(p)  # L y = b, then L^T Theta = y
-    for i in range(p):
-        t = info[i, p]
-        for k in range(i):
-            t -= low[i, k] * y[k]
-        y[i] = t / low[i, i]
-    for i in range(p - 1, -1, -1):
-        t = y[i]
-        for k in range(i + 1, p):
-            t -= low[k, i] * theta[k]
-        theta[i] = t / low[i, i]
+    if not cholesky(info, p, False, low):
+        return False
+    cholesky_solve_vector(low, info[:, p], np.empty(p), theta)
     inv = np.zeros((p, p))  # L^-1 (lower), then PN = L^-T L^-1
     for i in range(p):
         inv[i, i] = 1.0 / low[i, i]
