@@ -61,3 +61,9 @@ if [ -f "$plug/pyproject.toml" ] && { [ "$(cat "$plug_stamp" 2>/dev/null)" != "$
   quiet_pip "$venv/bin/python" -m pip install -q --no-deps --no-build-isolation -e "$plug" >&2
   echo "$plug_hash" > "$plug_stamp"
 fi
+
+# The compiled steps (numba, cache=True: identification/normal_kernels.py,
+# dynamics/schur_kernels.py, control/law_kernels.py) are compiled here, once per checkout, into
+# its __pycache__ (~15 s), so that no run, test or realtime node pays that at its start; when
+# they are cached already this reads them (~1 s).
+"$venv/bin/python" -c 'import spacebot_ros.identification.normal_kernels as i, spacebot_ros.dynamics.schur_kernels as d, spacebot_ros.control.law_kernels as c; i.warm_up(); d.warm_up(); c.warm_up()'
