@@ -139,6 +139,29 @@ def test_estimate_gating_and_frozen_adaptation(default_params) -> None:  # noqa:
     assert np.array_equal(ctrl.beta, beta) and ctrl.frozen_steps == 1
 
 
+def test_s5_terms_read_later_are_those_of_their_step() -> None:
+    """ControlOutput.terms is computed on first access (interfaces.LazyTerms); read after beta
+    changed in place (what a PSO adoption does once the torque is out) it still holds the
+    step's own terms, and M* (u_PD + u_A + u_R) + c* is the applied (unsaturated) torque."""
+    params = load_params(
+        [ROOT / "config" / "default.yaml", ROOT / "config" / "planner_arns_payload.yaml", S5_1KHZ]
+    )
+    ctrl = ModelBasedController(params.node("controller"))
+    theta = np.array([0.0, np.pi / 2, 0.0, -np.pi / 2])
+    ctrl.law.beta = np.random.default_rng(5).normal(size=ctrl.law.beta.shape) * 1e-3
+    out = ctrl.step(measurement(theta, np.full(4, 1e-4)),
+                    Reference(0.0, theta + 1e-5, np.zeros(4), np.zeros(4)))
+    assert not out.saturated.any()
+    norm = np.linalg.norm(ctrl.law.beta, axis=1)
+    ctrl.law.beta[...] += 1.0
+    terms = dict(out.terms)
+    assert set(terms) == {"e", "r", "tau_pd", "tau_a", "tau_r", "tau_model", "beta_norm"}
+    np.testing.assert_allclose(terms["beta_norm"], norm, rtol=1e-14)
+    total = terms["tau_pd"] + terms["tau_a"] + terms["tau_r"] + terms["tau_model"]
+    np.testing.assert_allclose(total, out.tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(terms["e"], theta - (theta + 1e-5))
+
+
 def test_lambda_follows_the_estimated_payload_mass() -> None:
     """S5's preset: Lambda 40 with no valid estimate (no payload) and up to 3 kg, gains.Lambda
     (20) from 8 kg on, linear between; and the law uses it (r = ed + Lambda e)."""
