@@ -16,6 +16,9 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot_ros.dynamics.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
+from spacebot_ros.dynamics.rk4_kernels import combine as rk4_combine
+from spacebot_ros.dynamics.rk4_kernels import stage as rk4_stage
+from spacebot_ros.dynamics.rk4_kernels import warm_up as warm_up_rk4
 
 DISTURBANCE_BLOCK = 1024  # steps of uniform draws per rng call (JointDisturbance)
 
@@ -164,6 +167,7 @@ class Plant:
         self.state = PlantState(0, q0, v0, self.payload_mode == "attached", np.zeros(self.n),
                                 np.zeros(self.n))
         self._tau_full = np.zeros(N_BASE + self.n)
+        warm_up_rk4()  # before any loop's first step (once per process)
 
     @property
     def model(self) -> RobotModel:
@@ -332,10 +336,10 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
 
     q is a plain vector (prismatic and revolute-z joints), so the update is additive. ABA is
     called on Pinocchio directly (``RobotModel.forward_dynamics`` without its ``np.asarray``
-    wrapping: q, v, tau are float arrays here). Each stage's arguments are formed inside the
-    call and the weights are grouped as v + 2 (v2 + v3) + v4 (the same RK4, fewer small-array
-    operations, round-off of the last bit only); ABA's result lives in Pinocchio's workspace,
-    so it is copied except at the last stage, which is consumed before the next call.
+    wrapping: q, v, tau are float arrays here). The stage arguments and the weighted sum
+    v + 2 (v2 + v3) + v4 are compiled loops (``rk4_kernels``: the same operations as numpy's,
+    bit for bit, without ~27 small-array calls); ABA's result lives in Pinocchio's workspace,
+    so each stage kernel copies it before the next call, and the last one is summed from there.
     """
     h = dt / substeps
     half = 0.5 * h
@@ -343,16 +347,10 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
     pm, pd = model.model, model.data
     aba = pin.aba
     tau = np.asarray(tau, float)
+    q2, v2, q3, v3, q4, v4, a1, a2, a3 = np.empty((9, len(q)))
     for _ in range(substeps):
-        a1 = aba(pm, pd, q, v, tau).copy()
-        v2 = v + half * a1
-        a2 = aba(pm, pd, q + half * v, v2, tau).copy()
-        v3 = v + half * a2
-        a3 = aba(pm, pd, q + half * v2, v3, tau).copy()
-        v4 = v + h * a3
-        a4 = aba(pm, pd, q + h * v3, v4, tau)
-        q = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-        a4 += 2.0 * (a2 + a3)  # a4 is Pinocchio's buffer: summed into before the next call
-        a4 += a1
-        v = v + sixth * a4
+        rk4_stage(q, v, v, aba(pm, pd, q, v, tau), half, q2, v2, a1)
+        rk4_stage(q, v, v2, aba(pm, pd, q2, v2, tau), half, q3, v3, a2)
+        rk4_stage(q, v, v3, aba(pm, pd, q3, v3, tau), h, q4, v4, a3)
+        q, v = rk4_combine(q, v, v2, v3, v4, a1, a2, a3, aba(pm, pd, q4, v4, tau), sixth)
     return q, v
