@@ -73,6 +73,7 @@ def main() -> None:
     ctrl, meas = sim.controller, sim.plant.measure()
     ref = Reference(meas.t, meas.theta + 1e-5, meas.theta_dot.copy(), np.zeros(meas.theta.size))
     m_star, c_star = ctrl.joint_dynamics(meas)
+    q_model = ctrl._state(meas)[0]
     law = ctrl.law
     ev = law.evaluate(law.beta, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d,
                       ctrl.ones)
@@ -81,7 +82,7 @@ def main() -> None:
         "  M*, c* (crba, nle, kernel)": lambda: ctrl.joint_dynamics(meas),
         "  the law (kernel)": lambda: law.evaluate(law.beta, meas.theta, meas.theta_dot,
                                                    ref.q_d, ref.qd_d, ref.qdd_d, ctrl.ones),
-        "  robust bound (crba, kernel)": lambda: ctrl._robust_scale(meas, m_star),
+        "  robust bound (crba, kernel)": lambda: ctrl._robust_scale(q_model, m_star),
         "  torque and saturation": lambda: ctrl._torque(ev.tau, m_star, c_star),
         "planner step": lambda: sim.planner.step(meas),
         "plant step": lambda: sim.plant.step(np.zeros(meas.theta.size)),

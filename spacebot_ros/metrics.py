@@ -74,6 +74,38 @@ class WindowStats:
         }
 
 
+class ScalarWindowStats:
+    """``WindowStats`` of one channel on Python floats: the same sums in the same order (IEEE
+    doubles either way, so the same result), without ~2 µs of small-array calls a sample;
+    the simulator's omega0 and |omega0| take one sample every 1 kHz step."""
+
+    def __init__(self, lo: float, hi: float) -> None:
+        self.lo, self.hi = lo - 1e-12, hi + 1e-12
+        self.count = 0
+        self.total = self.total_abs = self.total_sq = self.max_abs = 0.0
+
+    def add(self, t: float, x: float) -> None:
+        if not self.lo <= t <= self.hi:
+            return
+        self.count += 1
+        self.total += x
+        ax = abs(x)
+        self.total_abs += ax
+        self.total_sq += x * x
+        if ax > self.max_abs or ax != ax:  # np.maximum's: a NaN, once seen, stays
+            if self.max_abs == self.max_abs:
+                self.max_abs = ax
+
+    def result(self) -> dict[str, list[float]]:
+        """``WindowStats.result`` of the channel (one-element lists)."""
+        if self.count == 0:
+            return {"mean": [math.nan], "mean_abs": [math.nan], "rms": [math.nan],
+                    "max_abs": [math.nan], "count": 0}
+        n = self.count
+        return {"mean": [self.total / n], "mean_abs": [self.total_abs / n],
+                "rms": [math.sqrt(self.total_sq / n)], "max_abs": [self.max_abs], "count": n}
+
+
 def window_fields(lo: float, hi: float, end: float) -> dict[str, list[float]]:
     """What a result says about its window: the one actually used, ``window_s`` = the
     requested [lo, hi] clipped to the run's end (a 10 s run's 5-40 s window is 5-10 s), and

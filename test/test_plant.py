@@ -123,3 +123,33 @@ def test_rk4_substeps_converge(default_params):
         finals[sub] = plant.state.q.copy()
     # Fourth order: 1 ms steps already agree with 0.25 ms substeps to well below a microradian.
     assert np.abs(finals[1] - finals[4]).max() < 1e-7
+
+
+def test_compiled_rk4_is_the_numpy_rk4_bit_for_bit(default_params):
+    """rk4's stage and sum kernels do numpy's operations in numpy's order (rk4_kernels)."""
+    import pinocchio as pin
+
+    from spacebot_ros.dynamics.plant import rk4
+
+    plant = _plant(default_params, **{"disturbance.enabled": False})
+    for _ in range(50):
+        plant.step(np.array([20.0, -10.0, 5.0, -8.0]))
+    model, q, v = plant.model, plant.state.q.copy(), plant.state.v.copy()
+    tau = np.r_[0.0, 0.0, 0.0, 20.0, -10.0, 5.0, -8.0]
+    for substeps in (1, 3):
+        h = 1e-3 / substeps
+        qn, vn = q.copy(), v.copy()
+        for _ in range(substeps):  # the classic RK4, as numpy lines
+            f = lambda q_, v_: pin.aba(model.model, model.data, q_, v_, tau).copy()  # noqa: E731
+            a1 = f(qn, vn)
+            v2 = vn + 0.5 * h * a1
+            a2 = f(qn + 0.5 * h * vn, v2)
+            v3 = vn + 0.5 * h * a2
+            a3 = f(qn + 0.5 * h * v2, v3)
+            v4 = vn + h * a3
+            a4 = f(qn + h * v3, v4)
+            qn = qn + h / 6.0 * (vn + 2.0 * (v2 + v3) + v4)
+            vn = vn + h / 6.0 * ((a4 + 2.0 * (a2 + a3)) + a1)
+        qk, vk = rk4(model, q, v, tau, 1e-3, substeps)
+        assert np.array_equal(qk, qn) and np.array_equal(vk, vn)
+        assert not np.array_equal(qk, q)  # it moved

@@ -260,11 +260,11 @@ class ModelBasedController(LawWrapper):
         """(M*_hat, c*_hat) at the measured state."""
         return self.dyn(*self._state(meas))
 
-    def _robust_scale(self, meas: Measurement, m_star: np.ndarray) -> np.ndarray | None:
-        """``robust_scale`` at the measured q; None (factor 1) on the nominal model."""
+    def _robust_scale(self, q: np.ndarray, m_star: np.ndarray) -> np.ndarray | None:
+        """``robust_scale`` at the model's configuration q (``_state``'s, of the measurement
+        M*_hat is taken at); None (factor 1) on the nominal model."""
         if not self.estimate_used or not self.law.robust:
             return None
-        q = self._state(meas)[0]
         return robust_scale(self.dyn_nominal.m_star_diagonal(q), m_star)
 
     @staticmethod
@@ -304,11 +304,12 @@ class ModelBasedController(LawWrapper):
 
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
         """One zero-order-hold step: torque from beta_k, Euler beta_{k+1} unless saturated."""
-        m_star, c_star = self.joint_dynamics(meas)
+        q, v = self._state(meas)  # once: M*, c* and the nominal M* of robust_scale at q
+        m_star, c_star = self.dyn(q, v)
         law = self.law
         ev = self._scaled(law.evaluate(
             law.beta, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d, self.ones
-        ), self._robust_scale(meas, m_star))
+        ), self._robust_scale(q, m_star))
         tau, sat, saturated = self._torque(ev.tau, m_star, c_star)
         if law.adaptive and not (saturated and self.freeze):
             law.beta = law.beta + self.dt * ev.beta_dot
@@ -319,8 +320,9 @@ class ModelBasedController(LawWrapper):
 
     # ---- continuous coupling: the law inside every integrator stage ----------------------
     def begin_step(self, meas: Measurement, ref: Reference) -> S5Context:
-        m_star, c_star = self.joint_dynamics(meas)
-        return S5Context(meas, ref, m_star, c_star, self._robust_scale(meas, m_star))
+        q, v = self._state(meas)
+        m_star, c_star = self.dyn(q, v)
+        return S5Context(meas, ref, m_star, c_star, self._robust_scale(q, m_star))
 
     def stage(
         self,

@@ -38,7 +38,7 @@ from spacebot_ros.interfaces import (
     planner_view,
     served_reference,
 )
-from spacebot_ros.metrics import WindowStats, window_fields
+from spacebot_ros.metrics import ScalarWindowStats, WindowStats, window_fields
 from spacebot_ros.params import Params
 from spacebot_ros.runinfo import run_info_json, run_summary_json
 from spacebot_ros.viz.geometry import Geometry
@@ -112,8 +112,9 @@ class Simulator:
         lo, hi = self.params.shared["run.metrics_window"]
         err_stats = WindowStats(lo, hi, n)
         spatial = self.spatial
-        omega_stats = WindowStats(lo, hi, 3 if spatial else 1)  # omega0 | (wx, wy, wz)
-        norm_stats = WindowStats(lo, hi, 1)  # |omega0| of a URDF robot's base
+        # (wx, wy, wz) | the planar omega0
+        omega_stats = WindowStats(lo, hi, 3) if spatial else ScalarWindowStats(lo, hi)
+        norm_stats = ScalarWindowStats(lo, hi)  # |omega0| of a URDF robot's base
         attitude0 = self.plant.attitude() if spatial else None
         bag = self._open_bag(bag_root) if bag_root is not None else None
         dt_ns = int(round(self.dt * 1e9))
@@ -149,9 +150,9 @@ class Simulator:
                 if spatial:
                     w_deg = np.degrees(meas.angular_velocity)
                     omega_stats.add(meas.t, w_deg)
-                    norm_stats.add(meas.t, [float(np.linalg.norm(w_deg))])
+                    norm_stats.add(meas.t, float(np.linalg.norm(w_deg)))
                 else:
-                    omega_stats.add(meas.t, [math.degrees(meas.omega0)])
+                    omega_stats.add(meas.t, math.degrees(meas.omega0))
                 mom = self.plant.momentum() if bag is not None else None  # state k
                 if self.continuous:
                     out, new_meas = self._continuous_step(meas, ref)
