@@ -79,7 +79,7 @@ def ramp_correction(qd_d: np.ndarray, theta_dot: np.ndarray, s: float) -> np.nda
 
 def physical(pi: np.ndarray) -> bool:
     """m > 0 and the inertia about the payload's own CoM, J - |h|^2 / m, > 0."""
-    m, hx, hy, J = np.asarray(pi, float).tolist()
+    m, hx, hy, J = map(float, pi)
     return m > 0.0 and J - (hx * hx + hy * hy) / m > 0.0
 
 
@@ -147,6 +147,7 @@ class ArnsPlanner:
         self.resets = 0  # identifier restarts on a momentum residual above reset_residual
         self._residual = np.zeros(2)  # low-passed a priori residual of P (change detection)
         self._since_reset = 0
+        self._read_estimates()
 
     # ------------------------------------------------------------------ the step
     def step(self, meas: Measurement) -> Reference:
@@ -154,14 +155,15 @@ class ArnsPlanner:
         if not self.integrator.started:
             self.integrator.start(meas.theta)
         self._last_t = meas.t
-        self.a_hat, a_nom, identified = self._a_hat(meas)
+        q = measured_q(meas)
+        self.a_hat, a_nom, identified = self._a_hat(meas, q)
         self._last_omega0, self._last_theta_dot = meas.omega0, meas.theta_dot
         pinv = self.pinv
         if identified:  # trust bound: an identified row much smaller than the nominal one
             pinv = pinv.with_floor(self.nominal_ratio * math.sqrt(float(a_nom @ a_nom)))
         xi_dot = self.xi_dot
         if self.avoid.enabled:  # near a singular a: steer the null-space drift away from it
-            xi_dot = self.avoid.xi_dot(xi_dot, measured_q(meas), self.a_hat,
+            xi_dot = self.avoid.xi_dot(xi_dot, q, self.a_hat,
                                        self._a_of(identified), self._light_weight())
         qd_d = feedback_rates(self.a_hat, meas.theta_dot, meas.omega0, xi_dot, self.k_omega, pinv)
         s = 1.0
@@ -177,9 +179,16 @@ class ArnsPlanner:
     def _light_weight(self) -> float:
         """``payload_weight`` of the estimated mass (S5's estimate: the smoother one; 0 kg
         until it is valid, i.e. the nominal model's "no payload")."""
-        ident = self.estimate_id or self.payload_id
-        mass = float(ident.pi[0]) if ident is not None and self._estimate_valid else 0.0
+        mass = self._est_pi[0] if self._idents and self._estimate_valid else 0.0
         return payload_weight(mass, *self.avoid_mass)
+
+    def _read_estimates(self) -> None:
+        """Read the identifiers' payload parts once a step (each read is a copy): the planner
+        identifier's pi for Eq. (19)'s model, S5's estimate's for its validity, the avoidance's
+        mass gate and ``payload_estimate`` (Python floats)."""
+        ident = self.estimate_id or self.payload_id
+        self._pid_pi = np.zeros(4) if self.payload_id is None else self.payload_id.pi
+        self._est_pi = [0.0] * 4 if ident is None else ident.pi.tolist()
 
     def _a_of(self, identified: bool):  # noqa: ANN202
         """a(q) of the model Eq. (19) uses this step: nominal + pi-hat (payload), else nominal.
@@ -189,13 +198,12 @@ class ArnsPlanner:
         """
         if identified and self.reading == "payload":
             assert self.payload_id is not None
-            pi = self.payload_id.pi
+            pi = self._pid_pi
             return lambda mm, q: mm.a_pair(q, pi)[1]
         return lambda mm, q: mm.a_nominal(q)
 
-    def _a_hat(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _a_hat(self, meas: Measurement, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """(a-hat for Eq. 19, the nominal a at the measured q, whether a-hat is identified)."""
-        q = measured_q(meas)
         use_id = self.steps >= self.warmup_steps
         if self.reading == "payload":
             assert self.payload_id is not None
@@ -220,15 +228,15 @@ class ArnsPlanner:
                 for ident in idents:
                     ident.restart()
                     ident.absorb(*rows)
-            est = idents[-1]
+            self._read_estimates()
             # valid once it rests on min_steps of data (not identifier.warmup: the controller
             # should leave the nominal model as soon as the estimate is physical)
             self._estimate_valid = (self._since_reset >= max(self.estimate_min_steps, 1)
-                                    and physical(est.pi))
+                                    and physical(self._est_pi))
             if not use_id:
                 return (a := self.mmap.a_nominal(q)), a, False
             try:  # a of the model rebuilt from the estimate (MomentumMap.a_pair: rows_both's a)
-                a_nom, a_id, h_omega = self.mmap.a_pair(q, self.payload_id.pi)
+                a_nom, a_id, h_omega = self.mmap.a_pair(q, self._pid_pi)
             except ValueError:  # identified total mass not positive
                 a_nom, h_omega = self.mmap.a_nominal(q), math.nan
             if not h_omega > 0.0:
@@ -298,6 +306,7 @@ class ArnsPlanner:
         self.avoid.last_active = bool(self.avoid.b.any())
         (self._last_t, self._estimate_valid, self.resets, self._since_reset, self._event_t,
          self._residual) = state.get("estimate", (0.0, False, 0, 0, 0.0, np.zeros(2)))
+        self._read_estimates()
 
     # ------------------------------------------------------------------ the estimate, for S5
     def payload_estimate(self) -> dict[str, Any] | None:
@@ -311,12 +320,12 @@ class ArnsPlanner:
         ident = self.estimate_id or self.payload_id
         if ident is None:
             return None
-        pi = ident.estimate[:4]
+        m, hx, hy, inertia = self._est_pi  # this step's (``_read_estimates``)
         return {
             "t": self._last_t,
-            "mass": float(pi[0]),
-            "first_moment": pi[1:3].copy(),
-            "inertia": float(pi[3]),
+            "mass": m,
+            "first_moment": np.array((hx, hy)),
+            "inertia": inertia,
             "valid": bool(self._estimate_valid),
             "trace_pn": float(ident.trace_pn),
         }
