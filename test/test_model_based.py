@@ -12,6 +12,7 @@ closed loop that stays stable with the planner's estimate.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -109,6 +110,24 @@ def test_direction_saturation_scales_uniformly() -> None:
     assert np.allclose(out, tau * 0.5) and np.abs(out).max() == pytest.approx(500.0)
     same, s1 = direction_saturate(tau * 0.1, limit)
     assert s1 == 1.0 and np.array_equal(same, tau * 0.1)
+
+
+def test_the_compiled_saturation_is_direction_saturate_with_its_flags() -> None:
+    from spacebot_ros.control.law_kernels import direction_saturate_flags
+
+    rng = np.random.default_rng(5)
+    limit = np.array([500.0, 300.0, 200.0, 100.0])
+    cases = [rng.normal(0.0, 400.0, 4) for _ in range(200)]
+    cases += [np.array([np.nan, 1e4, 0.0, 0.0]), np.array([1e4, np.nan, 0.0, 0.0]), np.zeros(4)]
+    scaled = 0
+    for tau in cases:
+        ref, s_ref = direction_saturate(tau, limit)
+        out, over, s = direction_saturate_flags(tau, limit)
+        assert s == s_ref or (math.isnan(s) and math.isnan(s_ref))
+        assert np.array_equal(out, ref, equal_nan=True)
+        assert np.array_equal(over, np.abs(tau) > limit)
+        scaled += s < 1.0
+    assert 0 < scaled < len(cases)  # both branches ran
 
 
 def measurement(theta: np.ndarray, theta_dot: np.ndarray) -> Measurement:

@@ -78,9 +78,34 @@ def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray
     return tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, sat
 
 
+@njit(cache=True)
+def direction_saturate_flags(tau_cmd: np.ndarray, limit: np.ndarray):
+    """``model_based.direction_saturate`` (the uniform scale that brings every |tau_i| within
+    limit_i, then the clip) with the over-limit flags |tau_cmd| > limit of S5's torque, in one
+    call: (tau, over, scale). The ratio max_i |tau_i| / limit_i keeps a NaN, as numpy's
+    reduction does (a NaN command passes through unscaled: the plant refuses it)."""
+    n = tau_cmd.shape[0]
+    over = np.empty(n, np.bool_)
+    ratio = abs(tau_cmd[0]) / limit[0]
+    for i in range(n):
+        a = abs(tau_cmd[i])
+        over[i] = a > limit[i]
+        r = a / limit[i]
+        if ratio == ratio and (r > ratio or r != r):
+            ratio = r
+    if not ratio > 1.0:
+        return tau_cmd.copy(), over, 1.0
+    s = 1.0 / ratio
+    tau = np.empty(n)
+    for i in range(n):
+        tau[i] = min(max(tau_cmd[i] * s, -limit[i]), limit[i])
+    return tau, over, s
+
+
 @functools.cache
 def warm_up() -> None:
     """Load the law now, not at a loop's first step (``normal_kernels.warm_up``)."""
     v = np.zeros(1)
     elm_law(np.zeros((1, 1, 6)), np.zeros((1, 1)), v, v, v, v, v, np.ones(1), v, v, 1.0, 0.0,
             1.0, v, np.ones(1), True, ROBUST_BOUNDARY)
+    direction_saturate_flags(np.ones(1), np.ones(1))

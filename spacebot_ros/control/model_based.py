@@ -51,6 +51,7 @@ import pinocchio as pin
 
 from spacebot_ros.control.adaptive import LawWrapper, scheme_from_params
 from spacebot_ros.control.joint_control import JointController, LawEval
+from spacebot_ros.control.law_kernels import direction_saturate_flags
 from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
 from spacebot_ros.dynamics.plant import Measurement
 from spacebot_ros.dynamics.schur_kernels import joint_space, joint_space_diagonal
@@ -283,8 +284,8 @@ class ModelBasedController(LawWrapper):
         """(applied tau, per-joint over-limit flags of the command, saturated?)."""
         tau_cmd = m_star @ ev_u
         tau_cmd += c_star
-        tau, s = direction_saturate(tau_cmd, self.limit)
-        return tau, np.abs(tau_cmd) > self.limit, s < 1.0
+        tau, over, s = direction_saturate_flags(tau_cmd, self.limit)  # direction_saturate
+        return tau, over, s < 1.0
 
     def _output(self, ev: LawEval, tau: np.ndarray, sat: np.ndarray, m_star, c_star):  # noqa: ANN001, ANN202
         beta = self.law.beta.copy()  # PSO may adopt into it in place after the torque is out
