@@ -577,3 +577,18 @@ def test_a_failure_message_ends_cleanly_when_the_node_wrote_nothing():
         "controller exited with signal SIGKILL")  # no dangling colon
     quiet.lines.append("boom")
     assert quiet.explain("controller exited") == "controller exited:\n    [controller] boom"
+
+
+def test_a_node_whose_teardown_hangs_leaves_with_its_own_status_and_says_where() -> None:
+    """After its final report a node's teardown is bounded (runtime.bound_teardown): a hang
+    there ends the process with the node's exit code and its Python stacks on stderr, instead
+    of holding bringup until it kills the node."""
+    code = ("import time\nfrom spacebot_ros.nodes.runtime import bound_teardown\n"
+            "bound_teardown(0.3, 3)\n"
+            "def stuck_in_teardown():\n    time.sleep(600)\n"
+            "stuck_in_teardown()\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    assert proc.returncode == 3, proc.stderr
+    assert "teardown did not finish within 0.3 s" in proc.stderr
+    assert "stuck_in_teardown" in proc.stderr  # the stack shows where it hung

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import faulthandler
 import json
+import os
 import queue
 import signal
 import sys
@@ -28,7 +29,7 @@ from spacebot_ros.bag.topics import GRAPH_TOPICS
 from spacebot_ros.nodes.convert import StepTime
 from spacebot_ros.nodes.diagnostics import cpu_seconds, warm_up
 from spacebot_ros.nodes.parameters import declare_params
-from spacebot_ros.nodes.priority import set_realtime_priority
+from spacebot_ros.nodes.priority import drop_realtime_priority, set_realtime_priority, thread_ids
 from spacebot_ros.nodes.qos import loop_qos, publisher_qos
 from spacebot_ros.nodes.wiring import (
     EXIT_BAD_INPUT,
@@ -41,6 +42,8 @@ from spacebot_ros.nodes.wiring import (
     wiring_problems,
 )
 from spacebot_ros.params.loader import ConfigError
+
+TEARDOWN_S = 5.0  # after the final report (bound_teardown); bringup reaps after 10 s
 
 
 class Control:
@@ -416,6 +419,12 @@ def run_node(
         while not ctx.finished.is_set() and context.ok():
             executor.spin_until_future_complete(stop_future, timeout_sec=0.25)
     finally:
+        # The loop is over: back to the normal scheduler before the flush, the report and the
+        # interpreter's exit. Their teardown (DDS, the compiled kernels' LLVM) computes for
+        # hundreds of ms without blocking; under SCHED_FIFO that ran out the RLIMIT_RTTIME
+        # budget after Python had already restored SIGXCPU's default action, and the node died
+        # of it (exit -24) after a complete run.
+        drop_realtime_priority(thread_ids())
         poll_timer.cancel()
         # Every sample delivered before the node leaves. Under bringup the recorder has
         # drained already; /clock is skipped: rclpy's own best-effort sim-time reader in the
@@ -444,10 +453,33 @@ def run_node(
             **ctx.loop_cpu(),
         )
         control.send("done", report)
+        bound_teardown(TEARDOWN_S, ctx.exit_code)
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
     return ctx.exit_code
+
+
+def bound_teardown(seconds: float, code: int) -> None:
+    """Leave with ``code`` should the teardown after the final report (executor, node, DDS
+    context, the interpreter's exit) take longer than ``seconds``: everything the run produced
+    is delivered and acknowledged by then, so waiting loses nothing but bringup's time, which
+    would end the node by SIGKILL 15 s later (one such hang, of a realtime run's controller on
+    a loaded machine, was seen once and not reproduced). Python stacks go to stderr first, to
+    show where it hung; ``faulthandler``'s own watchdog exits (status 1) should the interpreter
+    never get to run the timer."""
+
+    def leave() -> None:
+        sys.stderr.write(f"teardown did not finish within {seconds:g} s after the final report; "
+                         "leaving without it (stacks below)\n")
+        faulthandler.dump_traceback(all_threads=True)
+        sys.stderr.flush()
+        os._exit(code)
+
+    timer = threading.Timer(seconds, leave)
+    timer.daemon = True
+    timer.start()
+    faulthandler.dump_traceback_later(seconds + 3.0, exit=True)
 
 
 def take_priority(ctx: NodeContext, section: str) -> None:
