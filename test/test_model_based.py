@@ -112,7 +112,16 @@ def test_direction_saturation_scales_uniformly() -> None:
     assert s1 == 1.0 and np.array_equal(same, tau * 0.1)
 
 
-def test_the_compiled_saturation_is_direction_saturate_with_its_flags() -> None:
+def _numpy_direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, float]:
+    """The saturation as numpy lines (the reference of the compiled one)."""
+    ratio = np.maximum.reduce(np.abs(tau) / limit)  # NaN stays NaN
+    if not ratio > 1.0:
+        return tau, 1.0
+    s = 1.0 / ratio
+    return np.clip(tau * s, -limit, limit), s
+
+
+def test_the_compiled_saturation_is_the_numpy_one_with_its_flags() -> None:
     from spacebot_ros.control.law_kernels import direction_saturate_flags
 
     rng = np.random.default_rng(5)
@@ -121,7 +130,7 @@ def test_the_compiled_saturation_is_direction_saturate_with_its_flags() -> None:
     cases += [np.array([np.nan, 1e4, 0.0, 0.0]), np.array([1e4, np.nan, 0.0, 0.0]), np.zeros(4)]
     scaled = 0
     for tau in cases:
-        ref, s_ref = direction_saturate(tau, limit)
+        ref, s_ref = _numpy_direction_saturate(tau, limit)
         out, over, s = direction_saturate_flags(tau, limit)
         assert s == s_ref or (math.isnan(s) and math.isnan(s_ref))
         assert np.array_equal(out, ref, equal_nan=True)

@@ -80,10 +80,12 @@ def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray
 
 @njit(cache=True)
 def direction_saturate_flags(tau_cmd: np.ndarray, limit: np.ndarray):
-    """``model_based.direction_saturate`` (the uniform scale that brings every |tau_i| within
-    limit_i, then the clip) with the over-limit flags |tau_cmd| > limit of S5's torque, in one
-    call: (tau, over, scale). The ratio max_i |tau_i| / limit_i keeps a NaN, as numpy's
-    reduction does (a NaN command passes through unscaled: the plant refuses it)."""
+    """S5's torque saturation: the uniform scale that brings every |tau_i| within limit_i,
+    then a clip (tau * scale can exceed a limit by an ulp; the plant node clips, and counts,
+    anything above it, the in-process plant does not: clipped here, both integrate the same
+    torque), with the over-limit flags |tau_cmd| > limit, in one call: (tau, over, scale).
+    The ratio max_i |tau_i| / limit_i keeps a NaN, as numpy's reduction does (a NaN command
+    passes through unscaled: the plant refuses it)."""
     n = tau_cmd.shape[0]
     over = np.empty(n, np.bool_)
     ratio = abs(tau_cmd[0]) / limit[0]

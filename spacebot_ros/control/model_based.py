@@ -144,14 +144,13 @@ def robust_scale(m_nom: np.ndarray, m_hat: np.ndarray) -> np.ndarray:
 
 
 def direction_saturate(tau: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, float]:
-    """Scale tau uniformly so every |tau_i| <= limit_i; return (tau, scale in (0, 1])."""
-    ratio = np.maximum.reduce(np.abs(tau) / limit)  # np.max without its wrapper; NaN stays NaN
-    if not ratio > 1.0:  # also NaN: passed through, the plant refuses it
-        return tau, 1.0
-    s = 1.0 / ratio
-    # tau * s can exceed the limit by an ulp; the plant node clips (and counts) anything above
-    # it, the in-process plant does not: clip here so both integrate the same torque
-    return np.clip(tau * s, -limit, limit), s
+    """Scale tau uniformly so every |tau_i| <= limit_i; return (tau, scale in (0, 1]).
+
+    ``law_kernels.direction_saturate_flags`` without its over-limit flags (S5's ``_torque``
+    calls it for both): a NaN command passes through, the plant refuses it.
+    """
+    out, _over, s = direction_saturate_flags(np.asarray(tau, float), np.asarray(limit, float))
+    return out, s
 
 
 @dataclass
@@ -284,7 +283,7 @@ class ModelBasedController(LawWrapper):
         """(applied tau, per-joint over-limit flags of the command, saturated?)."""
         tau_cmd = m_star @ ev_u
         tau_cmd += c_star
-        tau, over, s = direction_saturate_flags(tau_cmd, self.limit)  # direction_saturate
+        tau, over, s = direction_saturate_flags(tau_cmd, self.limit)
         return tau, over, s < 1.0
 
     def _output(self, ev: LawEval, tau: np.ndarray, sat: np.ndarray, m_star, c_star):  # noqa: ANN001, ANN202

@@ -179,16 +179,16 @@ class ArnsPlanner:
     def _light_weight(self) -> float:
         """``payload_weight`` of the estimated mass (S5's estimate: the smoother one; 0 kg
         until it is valid, i.e. the nominal model's "no payload")."""
-        mass = self._est_pi[0] if self._idents and self._estimate_valid else 0.0
+        mass = self._est_pi[0] if self._estimate_valid else 0.0  # [0.0] * 4 without a reading
         return payload_weight(mass, *self.avoid_mass)
 
     def _read_estimates(self) -> None:
         """Read the identifiers' payload parts once a step (each read is a copy): the planner
         identifier's pi for Eq. (19)'s model, S5's estimate's for its validity, the avoidance's
         mass gate and ``payload_estimate`` (Python floats)."""
-        ident = self.estimate_id or self.payload_id
         self._pid_pi = np.zeros(4) if self.payload_id is None else self.payload_id.pi
-        self._est_pi = [0.0] * 4 if ident is None else ident.pi.tolist()
+        est_pi = self._pid_pi if self.estimate_id is None else self.estimate_id.pi
+        self._est_pi = [0.0] * 4 if self.payload_id is None else est_pi.tolist()
 
     def _a_of(self, identified: bool):  # noqa: ANN202
         """a(q) of the model Eq. (19) uses this step: nominal + pi-hat (payload), else nominal.
