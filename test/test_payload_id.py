@@ -128,3 +128,19 @@ def test_payload_identifier_state_round_trip_continues_identically():
         c.update(q, v)
     assert np.array_equal(b.estimate, c.estimate)
     assert np.allclose(b.estimate, a.estimate, rtol=1e-12, atol=0)
+
+
+def test_the_compiled_steps_load_when_the_reading_is_built_not_at_its_first_absorb(
+        default_params, monkeypatch):
+    """The identifier is built at the first ``absorb`` (its prior is that sample's momenta):
+    loading the compiled steps there stalled a loop's first step by ~0.1 s. They load when
+    the reading is built, before any loop starts."""
+    from spacebot_ros.identification import momentum_reading
+
+    calls = []
+    monkeypatch.setattr(momentum_reading.normal_kernels, "warm_up", lambda: calls.append(1))
+    mmap = MomentumMap(RobotParams.from_params(default_params.shared))
+    PayloadIdentifier(mmap, "sw_rls", window=10)
+    assert calls == [1]
+    PayloadIdentifier(mmap, "forgetting", lam=0.99, pn_max=10.0)  # recursive: nothing compiled
+    assert calls == [1]

@@ -161,3 +161,47 @@ def test_reference_integrator_integrates_and_filters_the_rate_difference():
     # First-order low-pass of a 1000 rad/s^2 step: dt / (tau + dt) of it on the first sample.
     assert refs["filtered"][1].qdd_d[0] == pytest.approx(1000.0 * dt / (0.01 + dt))
     assert refs["filtered"][0].q_d == pytest.approx(np.zeros(2))
+
+
+def _numpy_eq19_step(state, a, theta_dot, omega0, xi_dot, k, pinv, floor, s, dt, mode, alpha):
+    """The numpy lines the compiled Eq. (19) step replaces (feedback_rates, the ramp, the
+    integrator's step and the ramp on qdd_d), as the reference: returns (q_d, qd_d, qdd_d)."""
+    q_d, prev, qdd = state
+    settings = pinv.with_floor(floor) if floor > 0.0 else pinv
+    qd = feedback_rates(a, theta_dot, omega0, xi_dot, k, settings)
+    if s < 1.0:
+        qd = theta_dot + max(s, 0.0) * (qd - theta_dot)
+    if prev is None or mode == "omit":
+        qdd = np.zeros_like(qd)
+    else:
+        raw = (qd - prev) / dt
+        qdd = raw if mode == "raw" else qdd + alpha * (raw - qdd)
+    ref = (q_d.copy(), qd.copy(), qdd.copy() * (s if s < 1.0 else 1.0))
+    state[:] = [q_d + dt * qd, qd.copy(), qdd]
+    return ref
+
+
+@pytest.mark.parametrize("mode", ["filtered", "omit", "raw"])
+def test_compiled_eq19_step_equals_the_numpy_lines(mode):
+    """``ReferenceIntegrator.step_eq19`` (one compiled call) against numpy's feedback_rates,
+    ramp and integration over 200 random steps: damped and undamped a, a floor, the ramp
+    (s < 0, in (0, 1), 1), a rate the integrator was told to forget, a = 0."""
+    rng = np.random.default_rng(7)
+    dt, tau = 1e-3, 0.02
+    integ = ReferenceIntegrator(dt, mode, tau)
+    integ.start(rng.normal(size=4))
+    state = [integ.q_d.copy(), None, np.zeros(4)]
+    pinv = PinvSettings(0.05, 0.02)
+    for k in range(200):
+        a = rng.normal(0.0, 0.05 if k % 3 else 0.005, 4) * (k != 50)
+        args = (a, rng.normal(size=4), float(rng.normal()), rng.normal(size=4), 1.3, pinv,
+                float(rng.choice([0.0, 0.03, 0.2])), float(rng.choice([-0.5, 0.4, 1.0])))
+        if k == 120:  # a capture: the jump is not differentiated
+            integ.qd_prev = None
+            state[1] = None
+        want = _numpy_eq19_step(state, *args, dt, mode, dt / (tau + dt))
+        ref = integ.step_eq19(k * dt, *args)
+        for got, exp in zip((ref.q_d, ref.qd_d, ref.qdd_d), want, strict=True):
+            np.testing.assert_allclose(got, exp, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(integ.q_d, state[0], rtol=1e-13, atol=1e-13)
+    assert integ.state()["qd_prev"] is not None

@@ -20,11 +20,13 @@ equals ``RobotModel(robot, payload).centroidal_map`` to round-off (``test_rns``)
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from spacebot_ros.dynamics import momentum_kernels as kernels
 from spacebot_ros.dynamics.model import N_BASE, PayloadParams, RobotModel, RobotParams
 
 
@@ -136,37 +138,31 @@ class MomentumMap:
         self.nominal_mass = self.nominal.total_mass
         self._jid = self.model.getJointId(f"j{self.n}")
         self._cache_q: bytes | None = None
-        self._floats: tuple[float, ...] = ()  # com_nom (2), joint-n position (2), R (4)
+        self._fl = np.zeros(8)  # com_nom (2), joint-n position (2), R (4), row major
         self._basis = np.empty((6, self.nv))
+        kernels.warm_up()  # before any loop's first step (once per process)
 
     def _kinematics(self, q: np.ndarray) -> None:
-        """One Pinocchio pass at q into ``_basis`` and ``_floats`` (kept for that q).
+        """One Pinocchio pass at q into ``_basis`` and ``_fl`` (kept for that q).
 
         ``_basis`` holds six rows: the nominal [Px, Py, L_cm] (centroidal map) and [v_n (2),
         omega_n] (the world-aligned velocity of joint n's origin, link n's rate); every momentum
         of "nominal + payload pi" is a combination of them (``payload_rows``, ``a_pair``,
         ``rows_both``); the nominal a is row 2's joint part over its base-rotation entry.
-        ``_floats``: the nominal CoM, joint n's position and rotation R (row major) as Python
-        floats. The last configuration's result is kept (read-only use): a planner step asks
-        for the regressor and the rows at the same q. R and p are read from one homogeneous
-        matrix (each binding access costs ~1 us, the arithmetic nothing).
+        ``_fl``: the nominal CoM, joint n's position and rotation R (row major). The last
+        configuration's result is kept (read-only use): a planner step asks for the regression
+        and a at the same q. Pinocchio computes; ``momentum_kernels.fill_basis`` only copies
+        and rotates its outputs (as numpy slices that was ~6 µs of call overhead a step).
         """
         key = q.tobytes()
         if key == self._cache_q:
             return
-        basis = self._basis
         model, data = self.model, self.data
         ag = pin.computeCentroidalMap(model, data, q)
-        basis[:2] = ag[:2]
-        basis[2] = ag[5]
         pose = data.oMi[self._jid].homogeneous  # R and p of joint n, one binding access
-        (r11, r12, _, px), (r21, r22, _, py) = pose[:2].tolist()
-        cx, cy, _ = data.com[0].tolist()
-        self._floats = (cx, cy, px, py, r11, r12, r21, r22)
+        com = data.com[0]
         jac = pin.computeJointJacobian(model, data, q, self._jid)  # LOCAL frame
-        # LOCAL -> world-aligned linear velocity of joint n's origin: R @ J_local[0:3].
-        np.matmul(pose[:2, :2], jac[:2], out=basis[3:5])
-        basis[5] = jac[5]
+        kernels.fill_basis(ag, jac, pose, com, self._basis, self._fl)
         self._cache_q = key
 
     def rows(self, q: np.ndarray, payload: PayloadInertia | None = None) -> MomentumRows:
@@ -179,7 +175,7 @@ class MomentumMap:
         """(nominal rows, rows with ``payload``) at q from one kinematics pass."""
         self._kinematics(np.asarray(q, float))
         ag, jw = self._basis[:3], self._basis[3:]
-        cx, cy, px, py, r11, r12, r21, r22 = self._floats
+        cx, cy, px, py, r11, r12, r21, r22 = self._fl.tolist()
         com_nom, pos = np.array((cx, cy)), np.array((px, py))
         rot = np.array(((r11, r12), (r21, r22)))
         lin = ag[:2].copy()
@@ -203,28 +199,6 @@ class MomentumMap:
         l_cm = l_origin - _cross_rows(com, lin)
         return nominal, MomentumRows(lin, l_origin, l_cm, com, mass)
 
-    def _regressor_floats(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple[float, ...], ...]:
-        """(Y row-major (12), (P_nominal x, y, L_nominal_origin)) at (q, v), Python floats.
-
-        One product of the cached rows with v gives every velocity it needs; Python floats from
-        there (the same IEEE double operations as numpy scalars, without a small array per term).
-        """
-        self._kinematics(np.asarray(q, float))
-        pxn, pyn, lcm, vx, vy, om = (self._basis @ np.asarray(v, float)).tolist()
-        cx, cy, px, py, r11, r12, r21, r22 = self._floats  # R's columns (r11, r21), (r12, r22)
-        l_nom = lcm + (cx * pyn - cy * pxn)
-        # P = m v_n + omega (-(Rh)_y, (Rh)_x) and Rh = h_x e1 + h_y e2.
-        y10, y11 = om * -r21, om * r11
-        y20, y21 = om * -r22, om * r12
-        # L_origin = p_n x P + (Rh) x v_n + J omega  (a x b = a_x b_y - a_y b_x).
-        y = (vx, y10, y20, 0.0,
-             vy, y11, y21, 0.0,
-             px * vy - py * vx,
-             (px * y11 - py * y10) + (r11 * vy - r21 * vx),
-             (px * y21 - py * y20) + (r12 * vy - r22 * vx),
-             om)
-        return y, (pxn, pyn, l_nom)
-
     def payload_regressor(
         self, q: np.ndarray, v: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -233,19 +207,17 @@ class MomentumMap:
         Returns ``(Y, P_nominal (2,), L_nominal_origin)`` at (q, v); the payload momentum is
         linear in pi = (m, h_x, h_y, J) (module docstring).
         """
-        y, (pxn, pyn, l_nom) = self._regressor_floats(q, v)
-        return np.array(y).reshape(3, 4), np.array((pxn, pyn)), l_nom
+        psi, phi = self.payload_rows(q, v)
+        return -psi[:, :4], phi[:2], float(phi[2])
 
     def payload_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The regression [P_nom; L_nom] = [-Y | I_3] [pi; P0; L0] at (q, v) in one go:
-        rows psi (3 x 7) and observations phi = (P_nom x, y, L_nom origin) (``payload_id``)."""
-        y, phi = self._regressor_floats(q, v)
-        psi = np.array((
-            (-y[0], -y[1], -y[2], -y[3], 1.0, 0.0, 0.0),
-            (-y[4], -y[5], -y[6], -y[7], 0.0, 1.0, 0.0),
-            (-y[8], -y[9], -y[10], -y[11], 0.0, 0.0, 1.0),
-        ))
-        return psi, np.array(phi)
+        rows psi (3 x 7) and observations phi = (P_nom x, y, L_nom origin) (``payload_id``;
+        ``momentum_kernels.regression_rows`` writes the expressions)."""
+        self._kinematics(np.asarray(q, float))
+        psi, phi = np.empty((3, 7)), np.empty(3)
+        kernels.regression_rows(self._basis, self._fl, np.asarray(v, float), psi, phi)
+        return psi, phi
 
     def a_pair(self, q: np.ndarray, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(nominal a, a of "nominal + payload pi", that model's H_omega) at q: ``rows_both``'s
@@ -255,25 +227,20 @@ class MomentumMap:
         (``_kinematics``): expanding ``rows_both``, with c the new CoM, r = R h,
         L_cm = L_cm,nom + (c_y - c_nom,y) P_x,nom + (c_nom,x - c_x) P_y,nom
         + (m (c_y - p_y) - r_y) v_n,x + (m (p_x - c_x) + r_x) v_n,y
-        + ((p_x - c_x) r_x + (p_y - c_y) r_y + J) omega_n. One product of that coefficient
-        row with the basis replaces ~20 small-array operations. ValueError if the total mass
-        is not positive (as ``rows_both``).
+        + ((p_x - c_x) r_x + (p_y - c_y) r_y + J) omega_n. That coefficient row times the
+        basis (``momentum_kernels.a_pair``) replaces ~20 small-array operations. ValueError if
+        the total mass is not positive (as ``rows_both``).
         """
         self._kinematics(np.asarray(q, float))
-        m, hx, hy, inertia = np.asarray(pi, float).tolist()
-        mass = self.nominal_mass + m
-        if not mass > 0.0:
-            raise ValueError(f"total mass must be positive, got {mass!r} (payload mass {m!r})")
-        cnx, cny, px, py, r11, r12, r21, r22 = self._floats
-        rx, ry = r11 * hx + r12 * hy, r21 * hx + r22 * hy
-        mn = self.nominal_mass
-        cx, cy = (mn * cnx + m * px + rx) / mass, (mn * cny + m * py + ry) / mass
-        coef = np.array((cy - cny, cnx - cx, 1.0, m * (cy - py) - ry, m * (px - cx) + rx,
-                         (px - cx) * rx + (py - cy) * ry + inertia))
-        l_cm = coef @ self._basis
-        h_omega = float(l_cm[2])
-        a = l_cm[N_BASE:] / h_omega if h_omega > 0.0 else np.full(self.n, np.nan)
-        return self._basis[2, N_BASE:] / self._basis[2, 2], a, h_omega
+        a_nom, a_id = np.empty(self.n), np.empty(self.n)
+        pi = np.asarray(pi, float)
+        h_omega = kernels.a_pair(self._basis, self._fl, self.nominal_mass, pi, a_nom, a_id)
+        if math.isnan(h_omega):
+            m = float(pi[0])
+            mass = self.nominal_mass + m
+            if not mass > 0.0:
+                raise ValueError(f"total mass must be positive, got {mass!r} (payload mass {m!r})")
+        return a_nom, a_id, h_omega
 
     def a_nominal(self, q: np.ndarray) -> np.ndarray:
         """The nominal model's a at q (``rows(q).a``)."""

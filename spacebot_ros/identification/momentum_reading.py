@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from spacebot_ros.identification import normal_kernels
 from spacebot_ros.identification.normal import NormalEquations
 from spacebot_ros.identification.rls import Identifier, identifier_for_rows
 
@@ -43,6 +44,10 @@ class MomentumReading:
         self.eps1 = np.zeros(self.ROWS)
         self.eps2 = np.zeros(self.ROWS)
         self.n_steps = 0
+        if self.form == "normal":
+            # load the compiled steps now: the identifier itself is built at the first absorb,
+            # inside a loop's first step, where loading them cost ~0.1 s (a stalled first step)
+            normal_kernels.warm_up()
 
     @property
     def n_params(self) -> int:

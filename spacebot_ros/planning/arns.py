@@ -38,7 +38,6 @@ from spacebot_ros.planning.nullspace import SingularityAvoidance, payload_weight
 from spacebot_ros.planning.rns import (
     PinvSettings,
     ReferenceIntegrator,
-    feedback_rates,
     measured_q,
     measured_v,
 )
@@ -158,23 +157,21 @@ class ArnsPlanner:
         q = measured_q(meas)
         self.a_hat, a_nom, identified = self._a_hat(meas, q)
         self._last_omega0, self._last_theta_dot = meas.omega0, meas.theta_dot
-        pinv = self.pinv
-        if identified:  # trust bound: an identified row much smaller than the nominal one
-            pinv = pinv.with_floor(self.nominal_ratio * math.sqrt(float(a_nom @ a_nom)))
+        # trust bound: an identified row much smaller than the nominal one is damped as if it
+        # were the nominal's ``nominal_ratio`` (PinvSettings.with_floor)
+        floor = self.nominal_ratio * math.sqrt(float(a_nom @ a_nom)) if identified else 0.0
         xi_dot = self.xi_dot
         if self.avoid.enabled:  # near a singular a: steer the null-space drift away from it
             xi_dot = self.avoid.xi_dot(xi_dot, q, self.a_hat,
                                        self._a_of(identified), self._light_weight())
-        qd_d = feedback_rates(self.a_hat, meas.theta_dot, meas.omega0, xi_dot, self.k_omega, pinv)
         s = 1.0
-        if self.ramp_time > 0.0:
+        if self.ramp_time > 0.0:  # Eq. (19)'s correction phased in (ramp_correction)
             s = min(max((meas.t - self._event_t) / self.ramp_time, 0.0), 1.0)
-            qd_d = ramp_correction(qd_d, meas.theta_dot, s)
         self.steps += 1
-        ref = self.integrator.step(meas.t, qd_d)
-        if s < 1.0:  # qdd_d holds the measured thetaddot (Eq. 19): ramp its feed-forward too
-            ref.qdd_d *= s
-        return ref
+        # Eq. (19), the ramp (on qdot_d and on qdd_d, which holds the measured thetaddot) and
+        # the integration in one compiled call (feedback_rates, ramp_correction, integrator.step)
+        return self.integrator.step_eq19(meas.t, self.a_hat, meas.theta_dot, meas.omega0,
+                                         xi_dot, self.k_omega, self.pinv, floor, s)
 
     def _light_weight(self) -> float:
         """``payload_weight`` of the estimated mass (S5's estimate: the smoother one; 0 kg

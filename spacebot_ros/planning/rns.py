@@ -32,6 +32,7 @@ from spacebot_ros.dynamics.momentum_map import (
 )
 from spacebot_ros.dynamics.plant import Measurement
 from spacebot_ros.interfaces import Reference
+from spacebot_ros.planning import eq19_kernels
 
 __all__ = [
     "PinvSettings",
@@ -125,6 +126,9 @@ class ReferenceIntegrator:
     measured thetaddot: fed forward raw it is positive acceleration feedback (docs/method.md §3.3).
     ``filtered`` (default) passes the difference through a first-order low-pass of time
     constant ``tau``; ``omit`` feeds zero; ``raw`` is the unfiltered difference (ablation only).
+    The step is one compiled call (``eq19_kernels.integrate``) on the integrator's own arrays;
+    ``qd_prev`` is None until the first step and after ``qd_prev = None`` (a jump not to be
+    differentiated).
     """
 
     def __init__(self, dt: float, mode: str = "filtered", tau: float = 0.05) -> None:
@@ -132,33 +136,60 @@ class ReferenceIntegrator:
             raise ValueError(f"qdd mode {mode!r}; allowed: {', '.join(QDD_MODES)}")
         self.dt = float(dt)
         self.mode = mode
+        self.mode_code = QDD_MODES.index(mode)  # eq19_kernels.FILTERED, OMIT, RAW
         self.tau = float(tau)
         self._alpha = self.dt / (self.tau + self.dt) if self.tau > 0.0 else 1.0
         self.q_d: np.ndarray | None = None
-        self.qd_prev: np.ndarray | None = None
+        self._prev = np.zeros(0)
+        self.has_prev = False
         self.qdd: np.ndarray | None = None
+        eq19_kernels.warm_up()  # before any loop's first step (once per process)
 
     @property
     def started(self) -> bool:
         return self.q_d is not None
 
+    @property
+    def qd_prev(self) -> np.ndarray | None:
+        """The previous step's qdot_d (read-only view), None if there is none."""
+        return self._prev if self.has_prev else None
+
+    @qd_prev.setter
+    def qd_prev(self, value: np.ndarray | None) -> None:
+        self.has_prev = value is not None
+        if value is not None:
+            self._prev = np.array(value, float)
+
     def start(self, q0: np.ndarray) -> None:
         self.q_d = np.array(q0, float)
-        self.qd_prev = None
+        self._prev = np.zeros_like(self.q_d)
+        self.has_prev = False
         self.qdd = np.zeros_like(self.q_d)
 
     def step(self, t: float, qd_d: np.ndarray) -> Reference:
         """The reference for this step; advances q_d for the next one."""
         assert self.q_d is not None, "start() first"
-        if self.qd_prev is None or self.mode == "omit":
-            qdd = np.zeros_like(qd_d)
-        else:
-            raw = (qd_d - self.qd_prev) / self.dt
-            qdd = raw if self.mode == "raw" else self.qdd + self._alpha * (raw - self.qdd)
-        self.qdd = qdd
-        self.qd_prev = qd_d.copy()
-        ref = Reference(t, self.q_d.copy(), qd_d.copy(), qdd.copy())
-        self.q_d = self.q_d + self.dt * qd_d
+        n = self.q_d.shape[0]
+        ref = Reference(t, np.empty(n), np.empty(n), np.empty(n))
+        eq19_kernels.integrate(self.q_d, self._prev, self.qdd, self.has_prev,
+                               np.asarray(qd_d, float), self.dt, self.mode_code, self._alpha,
+                               ref.q_d, ref.qd_d, ref.qdd_d)
+        self.has_prev = True
+        return ref
+
+    def step_eq19(self, t: float, a: np.ndarray, theta_dot: np.ndarray, omega0: float,
+                  xi_dot: np.ndarray, k_omega: float, pinv: PinvSettings, floor: float,
+                  s: float) -> Reference:
+        """``feedback_rates`` (damping at least ``floor``: ``PinvSettings.with_floor``), the
+        ramp by s, and ``step``, in one compiled call (``eq19_kernels.eq19_reference``)."""
+        assert self.q_d is not None, "start() first"
+        n = self.q_d.shape[0]
+        ref = Reference(t, np.empty(n), np.empty(n), np.empty(n))
+        eq19_kernels.eq19_reference(
+            a, theta_dot, omega0, xi_dot, k_omega, max(pinv.threshold, floor),
+            max(pinv.max_damping, floor), s, self.q_d, self._prev, self.qdd, self.has_prev,
+            self.dt, self.mode_code, self._alpha, ref.q_d, ref.qd_d, ref.qdd_d)
+        self.has_prev = True
         return ref
 
     def state(self) -> dict[str, Any]:
@@ -167,7 +198,11 @@ class ReferenceIntegrator:
 
     def load_state(self, state: Mapping[str, Any]) -> None:
         cp = lambda x: None if x is None else np.array(x, float)
-        self.q_d, self.qd_prev, self.qdd = cp(state["q_d"]), cp(state["qd_prev"]), cp(state["qdd"])
+        self.q_d, self.qdd = cp(state["q_d"]), cp(state["qdd"])
+        prev = cp(state["qd_prev"])
+        self.has_prev = prev is not None
+        self._prev = prev if prev is not None else (
+            np.zeros(0) if self.q_d is None else np.zeros_like(self.q_d))
 
 
 class RnsPlanner:
