@@ -69,3 +69,19 @@ def test_every_console_script_has_a_ros2_run_launcher_that_runs(fresh_prefix):
                              env=env)
         assert out.returncode == 0, (exe, out.stderr)
         assert "usage" in out.stdout.lower(), exe
+
+
+@pytest.mark.parametrize("order", ["spacebot_ros first", "numpy first"])
+def test_a_process_of_this_package_runs_one_blas_thread(order):
+    """OpenBLAS's helper threads spin after each call and burn the other core (the package
+    docstring): a process of this package has one BLAS thread, whether numpy loaded before it
+    (threadpoolctl) or after (OPENBLAS_NUM_THREADS, which its child processes inherit too)."""
+    first = "import spacebot_ros, numpy" if order == "spacebot_ros first" else \
+        "import numpy, spacebot_ros"
+    code = (f"{first}; import scipy.linalg, os; from threadpoolctl import threadpool_info; "
+            "print(sorted({p['num_threads'] for p in threadpool_info() "
+            "if p['user_api'] == 'blas'}), os.environ['OPENBLAS_NUM_THREADS'])")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["[1]", "1"], out
