@@ -236,3 +236,37 @@ def test_s5_without_the_arns_planner_is_refused() -> None:
 
     with pytest.raises(ConfigError, match="s5_model_pso_elm.*planner.kind = 'hold'"):
         load_params([ROOT / "config" / "default.yaml", S5_1KHZ])
+
+
+def test_the_fused_s5_torque_equals_the_numpy_path() -> None:
+    """``s5_kernels.s5_torque`` (one compiled call) against the Python lines it replaces -
+    ``dyn(q, v)``, ``_robust_scale``, ``_scaled``, ``_torque`` - over random states, on the
+    nominal model and on an estimate (robust bound scaled), saturated and not: torque, flags,
+    beta and the terms to round-off."""
+    params = load_params(
+        [ROOT / "config" / "default.yaml", ROOT / "config" / "planner_arns_payload.yaml", S5_1KHZ]
+    )
+    fused, plain = (ModelBasedController(params.node("controller")) for _ in range(2))
+    assert fused._fused
+    plain._fused = False
+    rng = np.random.default_rng(11)
+    est = {"mass": 12.0, "first_moment": [14.0, 1.0], "inertia": 20.0, "valid": True}
+    saturated = 0
+    for k in range(60):
+        if k == 20:  # from here on the identified model, with the robust bound scaled
+            for ctrl in (fused, plain):
+                ctrl.set_payload_estimate(est)
+        theta, dtheta = rng.uniform(-np.pi, np.pi, 4), rng.normal(0.0, 0.3, 4)
+        ref = Reference(0.0, theta + rng.normal(0.0, 0.02 if k % 4 else 0.5, 4),
+                        rng.normal(0.0, 0.3, 4), rng.normal(0.0, 1.0, 4))
+        meas = Measurement(0.0, k, theta, dtheta, rng.uniform(-1, 1, 3), rng.normal(0, .1, 3),
+                           np.zeros(4))
+        a, b = fused.step(meas, ref), plain.step(meas, ref)
+        np.testing.assert_allclose(a.tau, b.tau, rtol=1e-12, atol=1e-9)
+        np.testing.assert_array_equal(a.saturated, b.saturated)
+        for name in ("tau_r", "tau_model", "tau_pd", "tau_a"):
+            np.testing.assert_allclose(a.terms[name], b.terms[name], rtol=1e-11, atol=1e-9)
+        np.testing.assert_allclose(fused.law.beta, plain.law.beta, rtol=1e-12, atol=1e-15)
+        saturated += bool(a.saturated.any())
+    assert fused.estimate_used and 0 < saturated < 60
+    assert fused.frozen_steps == plain.frozen_steps

@@ -52,6 +52,8 @@ import pinocchio as pin
 from spacebot_ros.control.adaptive import LawWrapper, scheme_from_params
 from spacebot_ros.control.joint_control import JointController, LawEval
 from spacebot_ros.control.law_kernels import direction_saturate_flags
+from spacebot_ros.control.s5_kernels import s5_torque
+from spacebot_ros.control.s5_kernels import warm_up as warm_up_s5
 from spacebot_ros.dynamics.model import N_BASE, RobotModel, RobotParams
 from spacebot_ros.dynamics.plant import Measurement
 from spacebot_ros.dynamics.schur_kernels import joint_space, joint_space_diagonal
@@ -188,6 +190,10 @@ class ModelBasedController(LawWrapper):
             self.dyn_nominal = JointSpaceDynamics(robot)  # never loaded
             self.n = len(params["robot.links.mass"])
         self.law = JointController(self.scheme, self.n)
+        # the planar model with the compiled law: the torque in one compiled call
+        self._fused = not self.spatial and self.law._compiled
+        if self._fused:
+            warm_up_s5()
         self._est_key: tuple[float, ...] = ()
         self.limit = np.asarray(params["torque_limit"], float)
         self.freeze = bool(params["model.freeze_when_saturated"])
@@ -302,15 +308,35 @@ class ModelBasedController(LawWrapper):
         """Count saturation on the law's counters, feed PSO (the bracket is its 'tau / M_ii')."""
         self.law.observe(self.dt, LawEval(*ev[:11], sat), qd, self.ones)  # saturated=sat
 
+    def _fused_torque(self, q: np.ndarray, v: np.ndarray, ev: LawEval):  # noqa: ANN202
+        """``dyn(q, v)``, ``_robust_scale``, ``_scaled`` and ``_torque`` of the planar model in
+        one compiled call (``s5_kernels.s5_torque``): Pinocchio's crba and nonLinearEffects of
+        the identified model (and crba of the nominal one for the robust bound) go in, the
+        law's ``ev.tau`` and ``ev.tau_r`` are scaled in place. (tau, over, M*, c*, saturated)."""
+        dyn = self.dyn
+        m = pin.crba(dyn.model, dyn.data, q)
+        c = pin.nonLinearEffects(dyn.model, dyn.data, q, v)
+        scale = self.estimate_used and self.law.robust
+        nominal = self.dyn_nominal
+        m_nom = pin.crba(nominal.model, nominal.data, q) if scale else m
+        m_star, c_star = np.empty((self.n, self.n)), np.empty(self.n)
+        tau, over, s = s5_torque(m, c, m_nom, scale, N_BASE, ev.tau, ev.tau_r, self.limit,
+                                 m_star, c_star)
+        return tau, over, m_star, c_star, s < 1.0
+
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:
         """One zero-order-hold step: torque from beta_k, Euler beta_{k+1} unless saturated."""
         q, v = self._state(meas)  # once: M*, c* and the nominal M* of robust_scale at q
-        m_star, c_star = self.dyn(q, v)
         law = self.law
-        ev = self._scaled(law.evaluate(
+        ev = law.evaluate(
             law.beta, meas.theta, meas.theta_dot, ref.q_d, ref.qd_d, ref.qdd_d, self.ones
-        ), self._robust_scale(q, m_star))
-        tau, sat, saturated = self._torque(ev.tau, m_star, c_star)
+        )
+        if self._fused:
+            tau, sat, m_star, c_star, saturated = self._fused_torque(q, v, ev)
+        else:
+            m_star, c_star = self.dyn(q, v)
+            ev = self._scaled(ev, self._robust_scale(q, m_star))
+            tau, sat, saturated = self._torque(ev.tau, m_star, c_star)
         if law.adaptive and not (saturated and self.freeze):
             law.beta = law.beta + self.dt * ev.beta_dot
         elif saturated:
