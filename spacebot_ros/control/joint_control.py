@@ -39,7 +39,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .law_kernels import ROBUST_BOUNDARY, ROBUST_NONE, ROBUST_SIGN, elm_law
+from .law_kernels import (
+    ROBUST_BOUNDARY,
+    ROBUST_NONE,
+    ROBUST_SIGN,
+    elm_law,
+    law_buffer_size,
+    law_fields,
+)
 from .law_kernels import warm_up as warm_up_law
 from .networks import N_INPUTS, input_scale, make_features
 from .pso import PRESETS
@@ -281,11 +288,13 @@ class JointController:
         schemes run it compiled (``law_kernels.elm_law``, the same lines)."""
         if self._compiled:
             f = np.asarray  # the kernel takes float arrays (a pass-through for them)
-            return LawEval(*elm_law(
-                self.features._W, f(beta, float), f(q, float), f(qd, float), f(q_d, float),
-                f(qd_d, float), f(qdd_d, float), f(M_ii, float), self.Lambda, self.K,
-                self.gamma, self.leakage, self.inv_phi, self._neg_E, self.limit,
-                self.use_qdd_d, self._robust_mode))
+            n, nl = beta.shape
+            buf, sat = np.empty(law_buffer_size(n, nl)), np.empty(n, np.bool_)
+            elm_law(self.features._W, f(beta, float), f(q, float), f(qd, float), f(q_d, float),
+                    f(qd_d, float), f(qdd_d, float), f(M_ii, float), self.Lambda, self.K,
+                    self.gamma, self.leakage, self.inv_phi, self._neg_E, self.limit,
+                    self.use_qdd_d, self._robust_mode, buf, sat)
+            return LawEval(*law_fields(buf, n, nl), sat)
         e, ed, r, u_pd, X, h, hb, beta_dot, u_r = self._terms(beta, q, qd, q_d, qd_d, qdd_d)
         x = X[:N_INPUTS].T
         u_a = self._zeros if hb is None else np.negative(hb)

@@ -22,26 +22,38 @@ from numba import njit
 ROBUST_NONE, ROBUST_BOUNDARY, ROBUST_SIGN = 0, 1, 2
 
 
+def law_buffer_size(n: int, nl: int) -> int:
+    """Length of ``elm_law``'s output buffer for n joints of nl neurons (``law_fields``)."""
+    return 13 * n + 2 * n * nl
+
+
+def law_fields(buf: np.ndarray, n: int, nl: int) -> tuple[np.ndarray, ...]:
+    """Views of ``elm_law``'s output buffer, in LawEval's order without ``saturated``:
+    (tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h). One buffer in, views out:
+    a compiled function that returns twelve arrays pays ~0.8 µs for each (numba boxes every
+    one), ~9 µs a step of the ~13 µs the law cost; the views cost ~1 µs together."""
+    tau, tau_cmd, tau_pd, tau_a, tau_r, r, e, ed = buf[: 8 * n].reshape(8, n)
+    x = buf[8 * n: 13 * n].reshape(n, 5)
+    beta_dot = buf[13 * n: 13 * n + n * nl].reshape(n, nl)
+    h = buf[13 * n + n * nl:].reshape(n, nl)
+    return tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h
+
+
 @njit(cache=True)
 def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray,
             q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, m_ii: np.ndarray,
             lam: np.ndarray, gain: np.ndarray, gamma: float, leakage: float, inv_phi: float,
-            neg_e: np.ndarray, limit: np.ndarray, use_qdd: bool, robust: int):
-    """(tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, saturated): LawEval's
-    fields for ``weights`` = the features' W (n, l, 6) of z = W [x; 1]."""
+            neg_e: np.ndarray, limit: np.ndarray, use_qdd: bool, robust: int, buf: np.ndarray,
+            sat: np.ndarray) -> None:
+    """LawEval's fields for ``weights`` = the features' W (n, l, 6) of z = W [x; 1], into
+    ``buf`` (``law_fields`` lays it out) and the saturation flags into ``sat``."""
     n, nl = beta.shape
-    tau = np.empty(n)
-    tau_cmd = np.empty(n)
-    tau_pd = np.empty(n)
-    tau_a = np.empty(n)
-    tau_r = np.empty(n)
-    beta_dot = np.empty((n, nl))
-    r = np.empty(n)
-    e = np.empty(n)
-    ed = np.empty(n)
-    x = np.empty((n, 5))
-    h = np.empty((n, nl))
-    sat = np.empty(n, np.bool_)
+    rows = buf[: 8 * n].reshape((8, n))
+    tau, tau_cmd, tau_pd, tau_a, tau_r = rows[0], rows[1], rows[2], rows[3], rows[4]
+    r, e, ed = rows[5], rows[6], rows[7]
+    x = buf[8 * n: 13 * n].reshape((n, 5))
+    beta_dot = buf[13 * n: 13 * n + n * nl].reshape((n, nl))
+    h = buf[13 * n + n * nl:].reshape((n, nl))
     for i in range(n):
         ei = q[i] - q_d[i]
         edi = qd[i] - qd_d[i]
@@ -75,7 +87,6 @@ def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray
         tau[i], tau_cmd[i], tau_pd[i], tau_a[i], tau_r[i] = t, cmd, tpd, ta, tr
         sat[i] = t != cmd
         r[i], e[i], ed[i] = ri, ei, edi
-    return tau, tau_cmd, tau_pd, tau_a, tau_r, beta_dot, r, e, ed, x, h, sat
 
 
 @njit(cache=True)
@@ -109,5 +120,6 @@ def warm_up() -> None:
     """Load the law now, not at a loop's first step (``normal_kernels.warm_up``)."""
     v = np.zeros(1)
     elm_law(np.zeros((1, 1, 6)), np.zeros((1, 1)), v, v, v, v, v, np.ones(1), v, v, 1.0, 0.0,
-            1.0, v, np.ones(1), True, ROBUST_BOUNDARY)
+            1.0, v, np.ones(1), True, ROBUST_BOUNDARY, np.empty(law_buffer_size(1, 1)),
+            np.empty(1, np.bool_))
     direction_saturate_flags(np.ones(1), np.ones(1))
