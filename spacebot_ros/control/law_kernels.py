@@ -90,15 +90,15 @@ def elm_law(weights: np.ndarray, beta: np.ndarray, q: np.ndarray, qd: np.ndarray
 
 
 @njit(cache=True)
-def direction_saturate_flags(tau_cmd: np.ndarray, limit: np.ndarray):
-    """S5's torque saturation: the uniform scale that brings every |tau_i| within limit_i,
-    then a clip (tau * scale can exceed a limit by an ulp; the plant node clips, and counts,
-    anything above it, the in-process plant does not: clipped here, both integrate the same
-    torque), with the over-limit flags |tau_cmd| > limit, in one call: (tau, over, scale).
-    The ratio max_i |tau_i| / limit_i keeps a NaN, as numpy's reduction does (a NaN command
-    passes through unscaled: the plant refuses it)."""
+def direction_saturate_into(tau_cmd: np.ndarray, limit: np.ndarray, tau: np.ndarray,
+                            over: np.ndarray) -> float:
+    """S5's torque saturation into ``tau`` and ``over``, returning the scale: the uniform
+    scale that brings every |tau_i| within limit_i, then a clip (tau * scale can exceed a
+    limit by an ulp; the plant node clips, and counts, anything above it, the in-process plant
+    does not: clipped here, both integrate the same torque), with the over-limit flags
+    |tau_cmd| > limit. The ratio max_i |tau_i| / limit_i keeps a NaN, as numpy's reduction
+    does (a NaN command passes through unscaled: the plant refuses it)."""
     n = tau_cmd.shape[0]
-    over = np.empty(n, np.bool_)
     ratio = abs(tau_cmd[0]) / limit[0]
     for i in range(n):
         a = abs(tau_cmd[i])
@@ -107,11 +107,21 @@ def direction_saturate_flags(tau_cmd: np.ndarray, limit: np.ndarray):
         if ratio == ratio and (r > ratio or r != r):
             ratio = r
     if not ratio > 1.0:
-        return tau_cmd.copy(), over, 1.0
+        for i in range(n):
+            tau[i] = tau_cmd[i]
+        return 1.0
     s = 1.0 / ratio
-    tau = np.empty(n)
     for i in range(n):
         tau[i] = min(max(tau_cmd[i] * s, -limit[i]), limit[i])
+    return s
+
+
+@njit(cache=True)
+def direction_saturate_flags(tau_cmd: np.ndarray, limit: np.ndarray):
+    """``direction_saturate_into`` with new arrays: (tau, over, scale)."""
+    n = tau_cmd.shape[0]
+    tau, over = np.empty(n), np.empty(n, np.bool_)
+    s = direction_saturate_into(tau_cmd, limit, tau, over)
     return tau, over, s
 
 

@@ -319,9 +319,10 @@ class ModelBasedController(LawWrapper):
         scale = self.estimate_used and self.law.robust
         nominal = self.dyn_nominal
         m_nom = pin.crba(nominal.model, nominal.data, q) if scale else m
-        m_star, c_star = np.empty((self.n, self.n)), np.empty(self.n)
-        tau, over, s = s5_torque(m, c, m_nom, scale, N_BASE, ev.tau, ev.tau_r, self.limit,
-                                 m_star, c_star)
+        n = self.n
+        m_star, c_star, tau, over = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n, bool)
+        s = s5_torque(m, c, m_nom, scale, N_BASE, ev.tau, ev.tau_r, self.limit, m_star, c_star,
+                      tau, over)
         return tau, over, m_star, c_star, s < 1.0
 
     def step(self, meas: Measurement, ref: Reference) -> ControlOutput:

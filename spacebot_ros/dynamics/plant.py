@@ -352,5 +352,7 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
         rk4_stage(q, v, v, aba(pm, pd, q, v, tau), half, q2, v2, a1)
         rk4_stage(q, v, v2, aba(pm, pd, q2, v2, tau), half, q3, v3, a2)
         rk4_stage(q, v, v3, aba(pm, pd, q3, v3, tau), h, q4, v4, a3)
-        q, v = rk4_combine(q, v, v2, v3, v4, a1, a2, a3, aba(pm, pd, q4, v4, tau), sixth)
+        q_new, v_new = np.empty(len(q)), np.empty(len(q))
+        rk4_combine(q, v, v2, v3, v4, a1, a2, a3, aba(pm, pd, q4, v4, tau), sixth, q_new, v_new)
+        q, v = q_new, v_new
     return q, v

@@ -31,15 +31,13 @@ def stage(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray, c: float,
 @njit(cache=True)
 def combine(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray, v4: np.ndarray,
             a1: np.ndarray, a2: np.ndarray, a3: np.ndarray, a4: np.ndarray,
-            sixth: float) -> tuple[np.ndarray, np.ndarray]:
-    """RK4's new (q, v): q + h/6 (v + 2 (v2 + v3) + v4), v + h/6 ((a4 + 2 (a2 + a3)) + a1)."""
-    n = q.shape[0]
-    q_new = np.empty(n)
-    v_new = np.empty(n)
-    for i in range(n):
+            sixth: float, q_new: np.ndarray, v_new: np.ndarray) -> None:
+    """RK4's new (q, v) into ``q_new``, ``v_new`` (not q, v themselves): q + h/6 (v + 2 (v2 +
+    v3) + v4), v + h/6 ((a4 + 2 (a2 + a3)) + a1). Outputs are arguments: a compiled function
+    returning arrays pays ~0.8 µs to box each."""
+    for i in range(q.shape[0]):
         q_new[i] = q[i] + sixth * ((v[i] + 2.0 * (v2[i] + v3[i])) + v4[i])
         v_new[i] = v[i] + sixth * ((a4[i] + 2.0 * (a2[i] + a3[i])) + a1[i])
-    return q_new, v_new
 
 
 @functools.cache
@@ -47,4 +45,4 @@ def warm_up() -> None:
     """Load both kernels now, not at a loop's first step (``normal_kernels.warm_up``)."""
     x = np.zeros(2)
     stage(x, x, x, x, 0.5, np.empty(2), np.empty(2), np.empty(2))
-    combine(x, x, x, x, x, x, x, x, x, 1.0)
+    combine(x, x, x, x, x, x, x, x, x, 1.0, np.empty(2), np.empty(2))
