@@ -64,7 +64,7 @@ fi
 
 # The compiled steps (numba, cache=True: identification/normal_kernels.py,
 # dynamics/schur_kernels.py, dynamics/rk4_kernels.py, dynamics/momentum_kernels.py,
-# planning/eq19_kernels.py, control/law_kernels.py, control/s5_kernels.py) are compiled here, once per checkout, into
+# planning/eq19_kernels.py, control/law_kernels.py, control/s5_kernels.py, metrics.py) are compiled here, once per checkout, into
 # its __pycache__ (~15 s), so that no run, test or realtime node pays that at its start; when
 # they are cached already this reads them (~1 s).
-"$venv/bin/python" -c 'import spacebot_ros.identification.normal_kernels as i, spacebot_ros.dynamics.schur_kernels as d, spacebot_ros.control.law_kernels as c, spacebot_ros.dynamics.rk4_kernels as r, spacebot_ros.dynamics.momentum_kernels as m, spacebot_ros.planning.eq19_kernels as e, spacebot_ros.control.s5_kernels as s; i.warm_up(); d.warm_up(); c.warm_up(); r.warm_up(); m.warm_up(); e.warm_up(); s.warm_up()'
+"$venv/bin/python" -c 'import spacebot_ros.identification.normal_kernels as i, spacebot_ros.dynamics.schur_kernels as d, spacebot_ros.control.law_kernels as c, spacebot_ros.dynamics.rk4_kernels as r, spacebot_ros.dynamics.momentum_kernels as m, spacebot_ros.planning.eq19_kernels as e, spacebot_ros.control.s5_kernels as s, spacebot_ros.metrics as x; i.warm_up(); d.warm_up(); c.warm_up(); r.warm_up(); m.warm_up(); e.warm_up(); s.warm_up(); x.warm_up()'

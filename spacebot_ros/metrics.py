@@ -7,12 +7,37 @@ paper tabulates it in degrees (and deg/s), which only an RMS can be. Accumulator
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _window_add(x: np.ndarray, total: np.ndarray, total_abs: np.ndarray, total_sq: np.ndarray,
+                max_abs: np.ndarray) -> None:
+    """``WindowStats.add``'s sums in one compiled call, element by element in numpy's order;
+    max_abs as ``np.maximum``: a NaN on either side gives NaN."""
+    for i in range(x.shape[0]):
+        xi = x[i]
+        ax = abs(xi)
+        total[i] += xi
+        total_abs[i] += ax
+        total_sq[i] += xi * xi
+        m = max_abs[i]
+        if m == m and (ax > m or ax != ax):
+            max_abs[i] = ax
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load ``_window_add`` (once per process; ``identification.normal_kernels.warm_up``)."""
+    x = np.zeros(1)
+    _window_add(x, x.copy(), x.copy(), x.copy(), x.copy())
 
 
 @dataclass
@@ -29,6 +54,7 @@ class WindowStats:
     max_abs: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
+        warm_up()  # load the compiled add now, not at a loop's first sample
         self.total = np.zeros(self.n_channels)
         self.total_abs = np.zeros(self.n_channels)
         self.total_sq = np.zeros(self.n_channels)
@@ -37,13 +63,10 @@ class WindowStats:
     def add(self, t: float, x: np.ndarray) -> None:
         if not self.lo - 1e-12 <= t <= self.hi + 1e-12:
             return
-        x = np.asarray(x, float)
         self.count += 1
-        self.total += x
-        ax = np.abs(x)
-        self.total_abs += ax
-        self.total_sq += x * x
-        np.maximum(self.max_abs, ax, out=self.max_abs)
+        # compiled: as five numpy calls on a 4-vector this was ~3 µs a sample, every 1 kHz step
+        _window_add(np.asarray(x, float), self.total, self.total_abs, self.total_sq,
+                    self.max_abs)
 
     def add_many(self, t: np.ndarray, x: np.ndarray) -> None:
         """Vectorized add of samples ``x`` (k x n_channels) taken at times ``t`` (k)."""

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from spacebot_ros.dynamics.model import N_BASE, Momentum, PayloadParams, RobotModel, RobotParams
 from spacebot_ros.dynamics.rk4_kernels import combine as rk4_combine
+from spacebot_ros.dynamics.rk4_kernels import joint_disturbance
 from spacebot_ros.dynamics.rk4_kernels import stage as rk4_stage
 from spacebot_ros.dynamics.rk4_kernels import warm_up as warm_up_rk4
 
@@ -55,14 +56,13 @@ class JointDisturbance:
             return np.zeros(self.n)
         if self._next == len(self._block):
             self._block, self._next = self.rng.random((DISTURBANCE_BLOCK, self.n)), 0
-        rand = self._block[self._next].copy()
+        rand = self._block[self._next]
         self._next += 1
+        d = np.empty(self.n)
         # the sine is one scalar: math.sin, not a 0-d numpy call (~1 us a step)
-        d = np.sign(theta_dot)
-        d *= self.coulomb
-        d += self.sine_amplitude * math.sin(self.sine_frequency * t)
-        rand *= self.random_amplitude
-        d += rand
+        joint_disturbance(np.asarray(theta_dot, float), rand, self.coulomb,
+                          self.sine_amplitude * math.sin(self.sine_frequency * t),
+                          self.random_amplitude, d)
         return d
 
 
@@ -167,6 +167,7 @@ class Plant:
         self.state = PlantState(0, q0, v0, self.payload_mode == "attached", np.zeros(self.n),
                                 np.zeros(self.n))
         self._tau_full = np.zeros(N_BASE + self.n)
+        self._rk4_work = tuple(np.empty((9, N_BASE + self.n)))  # rk4's stage scratch
         warm_up_rk4()  # before any loop's first step (once per process)
 
     @property
@@ -292,7 +293,8 @@ class Plant:
         d = self._begin_step()
         tau = np.asarray(tau, float)
         self._tau_full[N_BASE:] = tau - d
-        st.q, st.v = rk4(self.model, st.q, st.v, self._tau_full, self.dt, self.substeps)
+        st.q, st.v = rk4(self.model, st.q, st.v, self._tau_full, self.dt, self.substeps,
+                         self._rk4_work)
         st.step += 1
         st.last_tau = tau.copy()
         st.last_disturbance = d
@@ -331,7 +333,8 @@ def rk4_coupled(model: RobotModel, q: np.ndarray, v: np.ndarray, aux: np.ndarray
 
 
 def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,
-        substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        substeps: int = 1, work: tuple[np.ndarray, ...] | None = None
+        ) -> tuple[np.ndarray, np.ndarray]:
     """Classic RK4 of (q, v)' = (v, ABA(q, v, tau)) over dt in ``substeps`` equal substeps.
 
     q is a plain vector (prismatic and revolute-z joints), so the update is additive. ABA is
@@ -340,6 +343,8 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
     v + 2 (v2 + v3) + v4 are compiled loops (``rk4_kernels``: the same operations as numpy's,
     bit for bit, without ~27 small-array calls); ABA's result lives in Pinocchio's workspace,
     so each stage kernel copies it before the next call, and the last one is summed from there.
+    ``work``: nine scratch vectors for the stages (a plant keeps its own: only this call reads
+    them; the returned q, v are new arrays).
     """
     h = dt / substeps
     half = 0.5 * h
@@ -347,7 +352,7 @@ def rk4(model: RobotModel, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: fl
     pm, pd = model.model, model.data
     aba = pin.aba
     tau = np.asarray(tau, float)
-    q2, v2, q3, v3, q4, v4, a1, a2, a3 = np.empty((9, len(q)))
+    q2, v2, q3, v3, q4, v4, a1, a2, a3 = np.empty((9, len(q))) if work is None else work
     for _ in range(substeps):
         rk4_stage(q, v, v, aba(pm, pd, q, v, tau), half, q2, v2, a1)
         rk4_stage(q, v, v2, aba(pm, pd, q2, v2, tau), half, q3, v3, a2)

@@ -1,5 +1,6 @@
 """Compiled RK4 bookkeeping of the planar plant (``plant.rk4``): the stage arguments and the
-weighted sum, around Pinocchio's ABA, which stays the dynamics.
+weighted sum, around Pinocchio's ABA, which stays the dynamics; and the step's joint
+disturbance (``plant.JointDisturbance``).
 
 Why compiled: an RK4 step of the 7-dof planar robot is four ABA calls (~2.5 µs each) and ~27
 numpy operations on 7-element vectors (~0.4 µs of call each, nothing of arithmetic), about as
@@ -40,9 +41,20 @@ def combine(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray, v4: np
         v_new[i] = v[i] + sixth * ((a4[i] + 2.0 * (a2[i] + a3[i])) + a1[i])
 
 
+@njit(cache=True)
+def joint_disturbance(theta_dot: np.ndarray, rand: np.ndarray, coulomb: float, sine: float,
+                      random_amplitude: float, out: np.ndarray) -> None:
+    """``out`` = coulomb sign(thetadot) + sine + random_amplitude rand, in numpy's order
+    ((sign c) + sine) + (rand R): the Section 6 disturbance of one step (~3 µs of small-array
+    calls as numpy)."""
+    for i in range(out.shape[0]):
+        out[i] = (np.sign(theta_dot[i]) * coulomb + sine) + rand[i] * random_amplitude
+
+
 @functools.cache
 def warm_up() -> None:
-    """Load both kernels now, not at a loop's first step (``normal_kernels.warm_up``)."""
+    """Load the kernels now, not at a loop's first step (``normal_kernels.warm_up``)."""
     x = np.zeros(2)
     stage(x, x, x, x, 0.5, np.empty(2), np.empty(2), np.empty(2))
     combine(x, x, x, x, x, x, x, x, x, 1.0, np.empty(2), np.empty(2))
+    joint_disturbance(x, x, 1.0, 0.5, 1.0, np.empty(2))
