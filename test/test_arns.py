@@ -213,3 +213,19 @@ def test_plan_compare_writes_a_bag_per_case_with_identifier_state_and_a_json_tab
     assert counts[plan_recording.IDENTIFIER_TOPIC] == counts["/spacebot/reference"] == 200
     assert last.reading == "theta" and last.kind == "sw_rls" and last.n_samples == 200
     assert len(last.theta_hat) == last.rows == 5
+
+
+def test_the_compiled_change_detector_is_the_low_pass_and_threshold_it_states():
+    """``capture_detected`` (one compiled call): residual <- residual + 0.2 (eps1 - residual)
+    on the first rows, then max |residual| > threshold, off at threshold 0."""
+    from spacebot_ros.planning.arns import RESIDUAL_ALPHA, capture_detected
+
+    rng = np.random.default_rng(2)
+    got, want = np.zeros(2), np.zeros(2)
+    for k in range(200):
+        eps1 = rng.normal(0.0, 1.0 if k < 150 else 5.0, 3)
+        threshold = 0.0 if k % 7 == 0 else 2.0
+        want += RESIDUAL_ALPHA * (eps1[:2] - want)
+        fired = capture_detected(got, eps1, threshold)
+        np.testing.assert_array_equal(got, want)
+        assert fired == (threshold > 0.0 and np.abs(want).max() > threshold)

@@ -259,8 +259,7 @@ class ModelBasedController(LawWrapper):
         """The model's (q, v) of a measurement (a URDF robot's: Pinocchio's free flyer)."""
         if self.spatial:
             return self.dyn.robot.measured_state(meas)
-        return (np.concatenate((meas.base_pose, meas.theta)),
-                np.concatenate((meas.base_twist, meas.theta_dot)))
+        return meas.planar_q, meas.planar_v
 
     def joint_dynamics(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """(M*_hat, c*_hat) at the measured state."""

@@ -7,6 +7,7 @@ digital loop does) and integrates with classic RK4 over ``substeps`` substeps.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -93,10 +94,22 @@ class Measurement:
         """True for a 3-D base reading (pose with a quaternion, 6-D twist)."""
         return len(self.base_pose) == 7
 
-    @property
+    @functools.cached_property
     def omega0(self) -> float:
         """Base angular velocity about the inertial z axis (rad/s)."""
         return float(self.base_twist[5] if len(self.base_twist) == 6 else self.base_twist[2])
+
+    @functools.cached_property
+    def planar_q(self) -> np.ndarray:
+        """[x0, y0, alpha, theta] of the built-in planar robot (read-only use: the planner and
+        the controller of one step share it; cached, as ``planar_v`` and ``omega0``, since a
+        step reads them several times and a reading's fields are never changed)."""
+        return np.concatenate((self.base_pose, self.theta))
+
+    @functools.cached_property
+    def planar_v(self) -> np.ndarray:
+        """[v0x, v0y, omega0, thetadot] of the built-in planar robot (read-only use)."""
+        return np.concatenate((self.base_twist, self.theta_dot))
 
     @property
     def angular_velocity(self) -> np.ndarray:

@@ -183,6 +183,10 @@ class Identifier(abc.ABC):
         """Current estimate ``Theta_hat``, shape (p, n_out) (a copy)."""
         return self._theta.copy()
 
+    def head(self, k: int) -> FloatArray:
+        """The first k entries of Theta-hat's first column (a copy): a reading's payload part."""
+        return self._theta[:k, 0].copy()
+
     @property
     def pn(self) -> FloatArray:
         """Current ``PN`` (inverse of the regularized information matrix), a copy."""

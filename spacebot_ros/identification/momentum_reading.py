@@ -83,7 +83,7 @@ class MomentumReading:
     @property
     def pi(self) -> np.ndarray:
         """The payload part of the estimate (a copy)."""
-        return self.estimate[: self.N_PI]
+        return np.zeros(self.N_PI) if self.ident is None else self.ident.head(self.N_PI)
 
     @property
     def trace_pn(self) -> float:

@@ -145,6 +145,10 @@ class NormalEquations:
         """Theta-hat (p, 1), a copy."""
         return self._theta.reshape(self._p, 1).copy()
 
+    def head(self, k: int) -> FloatArray:
+        """The first k entries of Theta-hat (a copy): a reading's payload part."""
+        return self._theta[:k].copy()
+
     @property
     def information(self) -> FloatArray:
         """R, the (regularized) information matrix of the data held (a copy)."""

@@ -34,6 +34,7 @@ from spacebot_ros.dynamics.plant import Measurement
 from spacebot_ros.identification.payload import PayloadIdentifier
 from spacebot_ros.identification.theta import ThetaIdentifier, identifier_options
 from spacebot_ros.interfaces import Reference
+from spacebot_ros.planning.eq19_kernels import residual_exceeds
 from spacebot_ros.planning.nullspace import SingularityAvoidance, payload_weight
 from spacebot_ros.planning.rns import (
     PinvSettings,
@@ -52,9 +53,8 @@ def capture_detected(residual: np.ndarray, eps1: np.ndarray, threshold: float) -
     ``eps1``) and say whether it exceeds ``threshold`` (0 = off): the momentum no longer fits
     the estimate, as after a capture. Low-passed over ~5 steps so white sensor noise averages
     out while a capture's residual persists."""
-    residual += RESIDUAL_ALPHA * (eps1[: len(residual)] - residual)
-    # Python floats: np.max(np.abs(.)) on 2-3 entries is ~3 µs of wrapper a step
-    return threshold > 0.0 and max(map(abs, residual.tolist())) > threshold
+    # one compiled call (as numpy and Python floats it was ~3 µs a step)
+    return residual_exceeds(residual, eps1, RESIDUAL_ALPHA, threshold)
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 

@@ -1,4 +1,5 @@
-"""Compiled Eq. (19) and reference integration of the planar planners (``rns``, ``arns``).
+"""Compiled Eq. (19) and reference integration of the planar planners (``rns``, ``arns``), and
+the payload readings' change detector (``arns.capture_detected``).
 
 Why compiled: after the identification, a planner step forms the damped row pseudo-inverse of
 a-hat, Eq. (19)'s joint rates, the ramp that phases the correction in, and the integrated
@@ -91,6 +92,21 @@ def eq19_reference(a: np.ndarray, theta_dot: np.ndarray, omega0: float, xi_dot: 
             ref_qdd[i] *= s
 
 
+@njit(cache=True)
+def residual_exceeds(residual: np.ndarray, eps1: np.ndarray, alpha: float,
+                     threshold: float) -> bool:
+    """``residual`` += alpha (eps1[:len(residual)] - residual) in place; then whether
+    threshold > 0 and max |residual| > threshold (``arns.capture_detected``; NaN entries
+    are passed over)."""
+    big = 0.0
+    for i in range(residual.shape[0]):
+        r = residual[i] + alpha * (eps1[i] - residual[i])
+        residual[i] = r
+        if abs(r) > big:
+            big = abs(r)
+    return threshold > 0.0 and big > threshold
+
+
 @functools.cache
 def warm_up() -> None:
     """Load the kernels now, not at a loop's first step (``normal_kernels.warm_up``)."""
@@ -99,3 +115,4 @@ def warm_up() -> None:
                    np.zeros(2), True, 1e-3, FILTERED, 0.5, np.empty(2), np.empty(2), np.empty(2))
     integrate(np.zeros(2), np.zeros(2), np.zeros(2), False, x, 1e-3, FILTERED, 0.5, np.empty(2),
               np.empty(2), np.empty(2))
+    residual_exceeds(np.zeros(2), np.zeros(3), 0.2, 1.0)

@@ -49,13 +49,15 @@ QDD_MODES = ("filtered", "omit", "raw")
 
 
 def measured_q(meas: Measurement) -> np.ndarray:
-    """Generalized coordinates [x0, y0, alpha, theta] from a measurement."""
-    return np.concatenate((meas.base_pose, meas.theta))
+    """Generalized coordinates [x0, y0, alpha, theta] from a measurement (shared, read-only:
+    ``Measurement.planar_q``)."""
+    return meas.planar_q
 
 
 def measured_v(meas: Measurement) -> np.ndarray:
-    """Generalized velocities [v0x, v0y, omega0, thetadot] from a measurement."""
-    return np.concatenate((meas.base_twist, meas.theta_dot))
+    """Generalized velocities [v0x, v0y, omega0, thetadot] from a measurement (shared,
+    read-only: ``Measurement.planar_v``)."""
+    return meas.planar_v
 
 
 @dataclass(frozen=True)
