@@ -212,6 +212,7 @@ class ModelBasedController(LawWrapper):
         self.lambda_light = float(params["model.light_lambda"])
         self.light_mass = (float(params["model.light_mass_full"]),
                            float(params["model.light_mass_off"]))
+        self._lambda_weight = math.nan  # the schedule's weight in force (none yet)
         self._schedule_lambda(0.0)
 
     # ---- the payload estimate -----------------------------------------------------------
@@ -253,6 +254,9 @@ class ModelBasedController(LawWrapper):
             return
         full, off = self.light_mass
         w = 1.0 if mass <= full else 0.0 if mass >= off else (off - mass) / (off - full)
+        if w == self._lambda_weight:  # the same Lambda (the estimate moves a little each step)
+            return
+        self._lambda_weight = w
         self.law.Lambda = self.lambda_heavy + w * (self.lambda_light - self.lambda_heavy)
 
     def _state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
