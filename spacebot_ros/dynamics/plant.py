@@ -7,7 +7,6 @@ digital loop does) and integrates with classic RK4 over ``substeps`` substeps.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -67,6 +66,21 @@ class JointDisturbance:
         return d
 
 
+class _computed_once:  # noqa: N801 (a decorator, named like one)
+    """A read-only attribute computed on first read and stored on the instance:
+    ``functools.cached_property`` without its lock, whose first read costs ~2 µs in Python
+    3.11 (a reading is read by one thread)."""
+
+    def __init__(self, func: Callable[[Any], Any]) -> None:
+        self.func, self.name, self.__doc__ = func, func.__name__, func.__doc__
+
+    def __get__(self, obj: Any, owner: type | None = None) -> Any:
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.func(obj)
+        return value
+
+
 @dataclass
 class Measurement:
     """What the sensors report at one instant (README, Recordings).
@@ -94,19 +108,19 @@ class Measurement:
         """True for a 3-D base reading (pose with a quaternion, 6-D twist)."""
         return len(self.base_pose) == 7
 
-    @functools.cached_property
+    @_computed_once
     def omega0(self) -> float:
         """Base angular velocity about the inertial z axis (rad/s)."""
         return float(self.base_twist[5] if len(self.base_twist) == 6 else self.base_twist[2])
 
-    @functools.cached_property
+    @_computed_once
     def planar_q(self) -> np.ndarray:
         """[x0, y0, alpha, theta] of the built-in planar robot (read-only use: the planner and
         the controller of one step share it; cached, as ``planar_v`` and ``omega0``, since a
         step reads them several times and a reading's fields are never changed)."""
         return np.concatenate((self.base_pose, self.theta))
 
-    @functools.cached_property
+    @_computed_once
     def planar_v(self) -> np.ndarray:
         """[v0x, v0y, omega0, thetadot] of the built-in planar robot (read-only use)."""
         return np.concatenate((self.base_twist, self.theta_dot))
