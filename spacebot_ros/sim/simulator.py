@@ -32,7 +32,6 @@ from spacebot_ros.interfaces import (
     Controller,
     Planner,
     Reference,
-    after_step,
     first_served,
     lead_reference,
     planner_view,
@@ -128,42 +127,50 @@ class Simulator:
         serving: tuple[int, Reference, Any] | None = None
         ahead: tuple[int, Reference, Any] | None = None
         every = self.planner_every
+        # the loop's bound methods and flags, looked up once (~30 attribute reads a step)
+        planner_step, controller, plant_step = self.planner.step, self.controller, self.plant.step
+        estimate = self.planner.payload_estimate if self.estimate_link else None
+        set_estimate = controller.set_payload_estimate if self.estimate_link else None
+        hook = getattr(controller, "after_step", None)  # interfaces.after_step, resolved once
+        pipeline, continuous, dt = self.pipeline, self.continuous, self.dt
+        err_add, omega_add = err_stats.add, omega_stats.add
         try:
             for k in range(self.steps):
                 if ahead is not None and ahead[0] == k:  # planned from an earlier state
                     serving, ahead = ahead, None
                 if k % every == 0:  # the planner's state (every one with planner_every 1)
-                    answer = self.planner.step(meas)
-                    est = self.planner.payload_estimate() if self.estimate_link else None
-                    if not self.pipeline:
+                    answer = planner_step(meas)
+                    est = estimate() if estimate is not None else None
+                    if not pipeline:
                         serving = (k, answer, est)
                     else:  # one step ahead: serves from k + 1 (state 0's also step 0)
                         if k == 0:
                             serving = (0, answer, est)
                         ahead = (first_served(k, True),
-                                 lead_reference(answer, (k + 1) * self.dt, self.dt), est)
+                                 lead_reference(answer, (k + 1) * dt, dt), est)
                 s_first, first, est = serving
-                ref = served_reference(first, s_first, k, k * self.dt, self.dt)
-                if self.estimate_link:
-                    self.controller.set_payload_estimate(est)
-                err_stats.add(meas.t, np.degrees(meas.theta - ref.q_d))
+                ref = served_reference(first, s_first, k, k * dt, dt)
+                if set_estimate is not None:
+                    set_estimate(est)
+                err_add(meas.t, np.degrees(meas.theta - ref.q_d))
                 if spatial:
                     w_deg = np.degrees(meas.angular_velocity)
-                    omega_stats.add(meas.t, w_deg)
+                    omega_add(meas.t, w_deg)
                     norm_stats.add(meas.t, float(np.linalg.norm(w_deg)))
                 else:
-                    omega_stats.add(meas.t, math.degrees(meas.omega0))
+                    omega_add(meas.t, math.degrees(meas.omega0))
                 mom = self.plant.momentum() if bag is not None else None  # state k
-                if self.continuous:
+                if continuous:
                     out, new_meas = self._continuous_step(meas, ref)
                 else:
-                    out = self.controller.step(meas, ref)
+                    out = controller.step(meas, ref)
                     new_meas = None
-                after_step(self.controller)
+                if hook is not None:
+                    hook()
                 saturations += int(np.count_nonzero(out.saturated))
                 if bag is not None:
                     self._record(bag, k * dt_ns, meas, ref, out.tau, mom)
-                meas = new_meas if new_meas is not None else self.plant.step(out.tau)
+                meas = new_meas if new_meas is not None else plant_step(out.tau)
                 if progress is not None and (now := time.perf_counter()) - last_report > \
                         progress_every:
                     last_report = now
