@@ -11,6 +11,7 @@ load, and say so.
 
     .venv/bin/python bench/bench_step_cost.py [--duration 10] [--cases default,s4_pso_elm]
     .venv/bin/python bench/bench_step_cost.py --no-bag --cases arns_s4,arns_s5
+    .venv/bin/python bench/bench_step_cost.py --no-bag --cases arns_s5,arns_s4 --cpu 1  # one core
     .venv/bin/python bench/bench_step_cost.py --no-bag \
         --cases arns_s5_recursive,arns_s5,arns_s4_recursive,arns_s4
 """
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
@@ -122,11 +124,16 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--cases", default=",".join(DIGEST_CASES))
     ap.add_argument("--no-bag", action="store_true", help="no MCAP bag: the algorithm's cost")
+    ap.add_argument("--cpu", type=int, default=None,
+                    help="pin this process to one CPU (the issue's 'one core')")
     args = ap.parse_args()
+    if args.cpu is not None:
+        os.sched_setaffinity(0, {args.cpu})
     with_bag = not args.no_bag
     names = (*COLUMNS, "total")
     print(f"{args.duration:g} s at 1 kHz {'with the MCAP bag' if with_bag else 'without a bag'}; "
-          f"us/step (one timed run), RTF (untimed loop, best of {args.repeats})")
+          f"us/step (one timed run), RTF (untimed loop, best of {args.repeats})"
+          + ("" if args.cpu is None else f"; on CPU {args.cpu} only"))
     print(f"{'case':14}" + "".join(f"{n:>11}" for n in names) + f"{'RTF':>8}")
     for case in args.cases.split(","):
         us = component_costs(case, args.duration, with_bag)
