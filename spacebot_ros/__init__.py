@@ -1,13 +1,13 @@
 """spacebot_ros: SIL bench for reactionless control of a free-floating space robot.
 
-One BLAS thread per process. Every matrix here is tiny (at most tens of rows), so OpenBLAS's
-helper threads never speed anything up, but a process that loads numpy and scipy holds two
-pools of them, which spin after each call: measured, a simulator run on a 2-core machine used
-1.5-2x its wall time in CPU, the second core burnt by the spinning helpers and taken from the
-other sweep worker or node. ``OPENBLAS_NUM_THREADS=1`` is set (unless the user set it) before
-numpy loads here and in every process started from here (the graph's nodes; Dask's nanny sets
-it for its workers anyway); if numpy was loaded first, its pools are limited through
-threadpoolctl.
+One BLAS thread per process. The matrices here are small (PSO's scoring, the largest, is
+61 x 150 per candidate), so a second BLAS thread gains little, but a process that loads numpy
+and scipy holds two OpenBLAS pools whose helper threads spin after calls: measured, a
+simulator run on a 2-core machine used 1.5-2x its wall time in CPU, the second core burnt
+and taken from the graph's other nodes or another run. ``OPENBLAS_NUM_THREADS=1`` is set
+(unless the user set it) before numpy loads here, and every process started from here
+inherits it (the graph's nodes; Dask's nanny sets it for its workers anyway); if numpy was
+loaded first, its pools are limited through threadpoolctl.
 """
 
 import os
