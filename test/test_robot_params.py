@@ -177,7 +177,7 @@ def test_a_node_widens_its_own_parameters_for_a_urdf_robot_as_load_params_does()
     resolves robot.urdf, takes the URDF's joint names, widens uniform per-joint defaults no
     file set, and leaves what a file set for the length check to refuse."""
     from spacebot_ros.nodes.parameters import node_schema
-    from spacebot_ros.params.loader import apply_urdf
+    from spacebot_ros.params.urdf_checks import apply_urdf
 
     specs = node_schema("controller")
     values = {k: s.default for k, s in specs.items()}

@@ -8,13 +8,7 @@ import sys
 from typing import Any
 
 from spacebot_ros.params.graph_schema import GRAPH_PARAMS
-from spacebot_ros.params.loader import (
-    FOR_SCHEME,
-    URDF_REPLACES,
-    ConfigError,
-    apply_urdf,
-    check_value,
-)
+from spacebot_ros.params.loader import FOR_SCHEME, ConfigError, check_value
 from spacebot_ros.params.schema import (
     BOOL,
     DOUBLE,
@@ -27,6 +21,7 @@ from spacebot_ros.params.schema import (
     STRING_ARRAY,
     ParamSpec,
 )
+from spacebot_ros.params.urdf_checks import URDF_REPLACES, apply_urdf
 
 # Parameters rclpy declares itself; an override of them in a file is not "unknown".
 _ROS_OWN_PARAMS = {"use_sim_time", "start_type_description_service"}

@@ -173,3 +173,8 @@ SECTIONS: tuple[str, ...] = tuple(SCHEMA)
 def sections_declaring(key: str) -> list[str]:
     """Sections whose schema declares ``key`` (for 'this key belongs in ...' hints)."""
     return [section for section, specs in SCHEMA.items() if key in specs]
+
+
+def key_label(section: str, key: str) -> str:
+    """How messages name a key: ``section.key``, or ``/**.key`` for a shared one."""
+    return f"{section}.{key}" if section != SHARED else f"/**.{key}"
