@@ -6,6 +6,7 @@ import pytest
 from spacebot_ros.dynamics.model import PayloadParams, RobotModel, RobotParams
 from spacebot_ros.dynamics.momentum_map import MomentumMap, PayloadInertia, damped_pinv_row
 from spacebot_ros.dynamics.plant import Plant
+from spacebot_ros.planning.arns import ramp_correction
 from spacebot_ros.planning.rns import (
     PinvSettings,
     ReferenceIntegrator,
@@ -169,8 +170,7 @@ def _numpy_eq19_step(state, a, theta_dot, omega0, xi_dot, k, pinv, floor, s, dt,
     q_d, prev, qdd = state
     settings = pinv.with_floor(floor) if floor > 0.0 else pinv
     qd = feedback_rates(a, theta_dot, omega0, xi_dot, k, settings)
-    if s < 1.0:
-        qd = theta_dot + max(s, 0.0) * (qd - theta_dot)
+    qd = ramp_correction(qd, theta_dot, s)
     if prev is None or mode == "omit":
         qdd = np.zeros_like(qd)
     else:

@@ -55,6 +55,8 @@ def capture_detected(residual: np.ndarray, eps1: np.ndarray, threshold: float) -
     out while a capture's residual persists."""
     # one compiled call (as numpy and Python floats it was ~3 µs a step)
     return residual_exceeds(residual, eps1, RESIDUAL_ALPHA, threshold)
+
+
 MSG_KIND = {"rls": "rls", "forgetting": "rls_forgetting", "sw_rls": "sw_rls"}  # IdentifierState
 
 
@@ -70,6 +72,8 @@ def ramp_correction(qd_d: np.ndarray, theta_dot: np.ndarray, s: float) -> np.nda
     with a smaller gain, and the null-space part stays in the null space - and the peak
     acceleration falls to ~0.6 delta sqrt((K + Lambda) / T) (delta decays as
     exp(-(K + Lambda) t^2 / 2T) while s grows); s = 1 after T: Eq. (19) unchanged.
+    The planner's step applies it compiled (``eq19_kernels.feedback_rates``); these numpy
+    lines are the reference its test compares against.
     """
     if s >= 1.0:
         return qd_d
@@ -184,8 +188,10 @@ class ArnsPlanner:
         identifier's pi for Eq. (19)'s model, S5's estimate's for its validity, the avoidance's
         mass gate and ``payload_estimate`` (Python floats)."""
         self._pid_pi = np.zeros(4) if self.payload_id is None else self.payload_id.pi
+        # S5's estimate: its own identifier if it has one (only beside a payload_id), else the
+        # planner's; zeros without a reading
         est_pi = self._pid_pi if self.estimate_id is None else self.estimate_id.pi
-        self._est_pi = [0.0] * 4 if self.payload_id is None else est_pi.tolist()
+        self._est_pi = est_pi.tolist()
 
     def _a_of(self, identified: bool):  # noqa: ANN202
         """a(q) of the model Eq. (19) uses this step: nominal + pi-hat (payload), else nominal.
