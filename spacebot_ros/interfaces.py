@@ -75,12 +75,18 @@ class Controller(Protocol):
 
     # Optional: ``after_step(self) -> None``, work for the steps to come that this step's torque
     # does not need (S4's PSO scoring). Loops call it once per step after the torque is out
-    # (the node after publishing it), through :func:`after_step`.
+    # (the node after publishing it), through :func:`after_step` (or the hook
+    # :func:`after_step_hook` resolves once, for a loop that calls it at 1 kHz).
+
+
+def after_step_hook(controller: object) -> Callable[[], None] | None:
+    """A controller's optional ``after_step`` hook, bound, or None if it has none."""
+    return getattr(controller, "after_step", None)
 
 
 def after_step(controller: object) -> None:
     """Run a controller's optional ``after_step`` hook (once per step, after its torque)."""
-    hook = getattr(controller, "after_step", None)
+    hook = after_step_hook(controller)
     if hook is not None:
         hook()
 

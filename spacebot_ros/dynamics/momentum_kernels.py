@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-N_BASE = 3  # x0, y0, alpha: the planar base's coordinates (``model.N_BASE``)
+from spacebot_ros.dynamics.model import N_BASE  # x0, y0, alpha (a compile-time constant here)
 
 
 @njit(cache=True)

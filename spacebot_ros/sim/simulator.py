@@ -32,6 +32,7 @@ from spacebot_ros.interfaces import (
     Controller,
     Planner,
     Reference,
+    after_step_hook,
     first_served,
     lead_reference,
     planner_view,
@@ -131,7 +132,7 @@ class Simulator:
         planner_step, controller, plant_step = self.planner.step, self.controller, self.plant.step
         estimate = self.planner.payload_estimate if self.estimate_link else None
         set_estimate = controller.set_payload_estimate if self.estimate_link else None
-        hook = getattr(controller, "after_step", None)  # interfaces.after_step, resolved once
+        hook = after_step_hook(controller)  # interfaces.after_step, resolved once
         pipeline, continuous, dt = self.pipeline, self.continuous, self.dt
         err_add, omega_add = err_stats.add, omega_stats.add
         try:
